@@ -1,0 +1,188 @@
+"""The recording schema: documented column names, units and frames, and checks against it.
+
+:data:`SCHEMA` lists the columns a user recording may carry (others are allowed and kept);
+:func:`validate_recording` checks a recording for a task mode (:data:`WALKER_REQUIRED`,
+:data:`COMANIP_REQUIRED`) and names the file, column and row of the first problem;
+:func:`with_tool_velocity` derives missing tool velocities by finite differences.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import RecordingError
+
+if TYPE_CHECKING:
+    from .recording import Recording
+
+
+@dataclass(frozen=True)
+class ColumnSpec:
+    """One column of the recording schema: name, SI unit and meaning."""
+
+    name: str
+    unit: str
+    description: str
+
+
+def _spec(names: Iterable[str], unit: str, description: str) -> tuple[ColumnSpec, ...]:
+    return tuple(ColumnSpec(n, unit, description) for n in names)
+
+
+#: The documented columns of a user recording. Other columns are allowed and kept as they are.
+SCHEMA: tuple[ColumnSpec, ...] = (
+    ColumnSpec("t", "s", "time, strictly increasing"),
+    *_spec(("base_x", "base_y"), "m", "base position, world frame"),
+    ColumnSpec("base_yaw", "rad", "base heading about world z, unwrapped"),
+    *_spec(("tool_x", "tool_y", "tool_z"), "m", "tool (end-effector) position, world frame"),
+    *_spec(("tool_qw", "tool_qx", "tool_qy", "tool_qz"), "1", "tool orientation quaternion, world"),
+    *_spec(("tool_vx", "tool_vy", "tool_vz"), "m/s", "tool linear velocity, world frame"),
+    *_spec(("fx", "fy", "fz"), "N", "force the person applies to the robot, world frame, z up"),
+    *_spec(("tx", "ty", "tz"), "N m", "torque the person applies to the robot, world frame"),
+    *_spec((f"joint_{i}" for i in range(1, 8)), "rad", "arm joint position"),
+    *_spec(("base_vx", "base_vy"), "m/s", "base linear velocity, base frame"),
+    ColumnSpec("base_wz", "rad/s", "base yaw rate"),
+    ColumnSpec("phase", "1", "co-manipulation step code: 0 rest, 1 lift, 2 carry, 3 lower"),
+)
+SCHEMA_UNITS: dict[str, str] = {c.name: c.unit for c in SCHEMA}
+
+#: Phase codes of the ``phase`` column.
+PHASES: dict[int, str] = {0: "rest", 1: "lift", 2: "carry", 3: "lower"}
+
+#: Requirement lists for :func:`validate_recording`; a tuple entry means "any one of these".
+WALKER_REQUIRED: tuple[str | tuple[str, ...], ...] = ("t", ("base_x", "tool_x"), "fx", "fz")
+COMANIP_REQUIRED: tuple[str | tuple[str, ...], ...] = ("t", "tool_x", "tool_y", "tool_z", "fz")
+REQUIREMENTS = {"walker": WALKER_REQUIRED, "comanip": COMANIP_REQUIRED}
+
+
+# -- validation ------------------------------------------------------------------------------
+def validate_recording(
+    rec: Recording | str | Path,
+    required: Iterable[str | Sequence[str]] = (),
+    *,
+    kind: str | None = None,
+    purpose: str | None = None,
+) -> Recording:
+    """Check a recording against requirements; return it (loaded, when given a path).
+
+    Parameters
+    ----------
+    rec : Recording or path
+        The recording, or a file to load first.
+    required : iterable of str or tuple of str
+        Columns that must be present and free of NaN/inf; a tuple means "at least one of".
+    kind : {"walker", "comanip"}, optional
+        Adds :data:`WALKER_REQUIRED` or :data:`COMANIP_REQUIRED` to ``required``.
+    purpose : str, optional
+        Words for the messages ("for a walker recording"); derived from ``kind`` when omitted.
+
+    Raises
+    ------
+    RecordingError
+        One line naming the file, the column and the row: empty recording, missing column,
+        non-finite value in a required column, ``t`` not strictly increasing, ``phase`` not a
+        valid code, partial quaternion.
+    """
+    from .recording import Recording, load_recording
+
+    if not isinstance(rec, Recording):
+        rec = load_recording(rec)
+    reqs = list(required)
+    if kind is not None:
+        if kind not in REQUIREMENTS:
+            raise RecordingError(
+                f"unknown recording kind {kind!r}; expected one of {_list(REQUIREMENTS)}"
+            )
+        reqs = list(REQUIREMENTS[kind]) + reqs
+        purpose = purpose or f"for a {kind} recording"
+    why = f" (needed {purpose})" if purpose else ""
+    label = rec._label()
+    if len(rec) == 0:
+        raise RecordingError(f"{label} is empty: it has no rows")
+    checked: list[str] = []
+    for req in reqs:
+        options = (req,) if isinstance(req, str) else tuple(req)
+        present = [c for c in options if c in rec]
+        if not present:
+            what = (
+                f"no column {options[0]!r}"
+                if len(options) == 1
+                else f"none of the columns {list(options)}"
+            )
+            raise RecordingError(f"{label} has {what}{why}; columns present: {_list(rec.names)}")
+        checked.extend(present)
+    for name in dict.fromkeys(checked):
+        bad = np.flatnonzero(~np.isfinite(rec[name]))
+        if bad.size:
+            more = f" (and {bad.size - 1} more rows)" if bad.size > 1 else ""
+            raise RecordingError(
+                f"{label}: required column {name!r} has {_word(rec[name][bad[0]])} at row "
+                f"{bad[0]}{more}; fill or cut those rows"
+            )
+    if "t" in rec:
+        _check_time(label, rec["t"])
+    if "phase" in rec:
+        p = rec["phase"]
+        bad = np.flatnonzero(np.isfinite(p) & ~np.isin(p, list(PHASES)))
+        if bad.size:
+            raise RecordingError(
+                f"{label}: column 'phase' has {p[bad[0]]} at row {bad[0]}; "
+                f"expected a code in {PHASES}"
+            )
+    quat = [n for n in ("tool_qw", "tool_qx", "tool_qy", "tool_qz") if n in rec]
+    if quat and len(quat) != 4:
+        raise RecordingError(
+            f"{label} has only {quat} of the tool quaternion; give all of tool_qw..tool_qz or none"
+        )
+    return rec
+
+
+def _check_time(label: str, t: np.ndarray) -> None:
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise RecordingError(f"{label}: column 't' has {_word(t[bad[0]])} at row {bad[0]}")
+    bad = np.flatnonzero(np.diff(t) <= 0.0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise RecordingError(
+            f"{label}: column 't' is not strictly increasing at row {i} "
+            f"(t[{i - 1}] = {t[i - 1]!r}, t[{i}] = {t[i]!r})"
+        )
+
+
+def with_tool_velocity(rec: Recording) -> Recording:
+    """Return ``rec`` with ``tool_vx, tool_vy, tool_vz`` derived where missing.
+
+    Velocities are second-order finite differences of ``tool_x/y/z`` over ``t``
+    (``numpy.gradient``, exact for quadratic motion); ``metadata["derived"]`` says so. Columns
+    already present are left unchanged.
+    """
+    todo = [a for a in "xyz" if f"tool_v{a}" not in rec]
+    if not todo:
+        return rec
+    validate_recording(rec, ["t", *(f"tool_{a}" for a in todo)], purpose="to derive tool velocity")
+    if len(rec) < 3:
+        raise RecordingError(f"{rec._label()} needs >= 3 rows to derive tool velocity")
+    t = rec["t"]
+    new = {f"tool_v{a}": np.gradient(rec[f"tool_{a}"], t, edge_order=2) for a in todo}
+    note = "finite differences of tool_{} over t (numpy.gradient, second order)"
+    return rec.with_columns(
+        new,
+        units={k: "m/s" for k in new},
+        notes={f"tool_v{a}": note.format(a) for a in todo},
+    )
+
+
+def _word(v: float) -> str:
+    return "NaN" if math.isnan(v) else repr(float(v))
+
+
+def _list(names: Iterable[str]) -> str:
+    names = list(names)
+    return ", ".join(names) if names else "(none)"
