@@ -62,7 +62,7 @@ def test_step_response_matches_analytic(case):
     if case == "underdamped":
         assert v.min() < 0.0  # the spring pulls back: the velocity changes sign
     if case == "gamma0":
-        assert v[-1] == pytest.approx(force / ups, rel=1e-9)
+        assert v[-1] == pytest.approx(force / ups, rel=1e-6)  # e^-16 from steady state
 
 
 def test_demonstration_axes_are_independent():

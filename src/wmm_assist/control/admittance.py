@@ -95,9 +95,7 @@ def zoh_matrices(params: AdmittanceParams, dt: float) -> tuple[np.ndarray, np.nd
     bd = np.empty((r, 2))
     for i in range(r):
         lam, ups, gam = params.inertia[i], params.damping[i], params.stiffness[i]
-        m = np.array(
-            [[0.0, 1.0, 0.0], [-gam / lam, -ups / lam, 1.0 / lam], [0.0, 0.0, 0.0]]
-        )
+        m = np.array([[0.0, 1.0, 0.0], [-gam / lam, -ups / lam, 1.0 / lam], [0.0, 0.0, 0.0]])
         e = expm(m * dt)
         ad[i] = e[:2, :2]
         bd[i] = e[:2, 2]

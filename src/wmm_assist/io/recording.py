@@ -329,16 +329,18 @@ def sidecar_path(path: str | Path) -> Path:
 
 def _csv_text(rec: Recording) -> str:
     buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(rec.names)
-    cols = [[_cell(v) for v in rec[n].tolist()] for n in rec.names]
-    writer.writerows(zip(*cols, strict=True))
+    csv.writer(buf, lineterminator="\n").writerow(rec.names)
+    # repr is the shortest text that parses back to the same float64; NaN is an empty cell.
+    cols = [_cells(rec[n]) for n in rec.names]
+    buf.writelines(",".join(row) + "\n" for row in zip(*cols, strict=True))
     return buf.getvalue()
 
 
-def _cell(v: float) -> str:
-    # repr is the shortest string that parses back to the same float64; NaN is an empty cell.
-    return "" if v != v else repr(v)
+def _cells(values: np.ndarray) -> list[str]:
+    cells = list(map(float.__repr__, values.tolist()))
+    for i in np.flatnonzero(np.isnan(values)).tolist():
+        cells[i] = ""
+    return cells
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -383,6 +385,8 @@ def load_recording(path: str | Path, *, format: str | None = None) -> Recording:
             f"this wmm-assist reads versions up to {VERSION}"
         )
     header = header or {}
+    if not isinstance(header.get("metadata", {}), dict):
+        raise RecordingError(f"recording {path}: its metadata is not a JSON object")
     try:
         rec = Recording(columns, header.get("metadata", {}), header.get("events", ()))
     except RecordingError as exc:
@@ -426,9 +430,13 @@ def _read_parquet(path: Path) -> tuple[dict[str, np.ndarray], dict | None]:
                 f"recording {path}: column {name!r} is not numeric (Arrow type {typ}); "
                 "every column must hold numbers"
             )
-        columns[name] = np.asarray(
-            col.cast(pa.float64()).to_numpy(zero_copy_only=False), dtype=np.float64
-        )
+        try:
+            as_float = col.cast(pa.float64())  # a safe cast: refuses inexact integers
+        except pa.ArrowInvalid as exc:
+            raise RecordingError(
+                f"recording {path}: column {name!r} does not fit float64 exactly ({exc})"
+            ) from exc
+        columns[name] = np.asarray(as_float.to_numpy(zero_copy_only=False), dtype=np.float64)
     raw = (table.schema.metadata or {}).get(_META_KEY)
     header = None
     if raw is not None:
@@ -447,7 +455,9 @@ def _read_csv(path: Path) -> tuple[dict[str, np.ndarray], dict | None]:
     if not text.strip():
         raise RecordingError(f"recording {path} is empty (no header row)")
     rows = csv.reader(io.StringIO(text))
-    names = next(rows)
+    names = [name.strip() for name in next(rows)]  # "t, fx" as spreadsheets write it
+    if not names:
+        raise RecordingError(f"recording {path}: line 1 is blank; it must be the header row")
     for i, name in enumerate(names):
         if not name.strip():
             raise RecordingError(f"recording {path}: header cell {i + 1} is empty")

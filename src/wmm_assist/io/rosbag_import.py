@@ -42,6 +42,7 @@ class _Series:
 
     topic: str
     msgtype: str
+    bag: str = ""
     stamps: list[int] = field(default_factory=list)
     log_stamps: list[int] = field(default_factory=list)
     values: dict[str, list[float]] = field(default_factory=dict)
@@ -137,10 +138,12 @@ def import_bag(
                 _check_topic(path, topic, msgtype, present, key)
             conns = [c for c in reader.connections if c.topic in topics]
             for topic, msgtype in wanted.values():
-                series[topic] = _Series(topic, msgtype)
+                series[topic] = _Series(topic, msgtype, bag=str(path))
             for conn, log_ns, raw in reader.messages(connections=conns):
                 msg = reader.deserialize(raw, conn.msgtype)
                 _read_message(series[conn.topic], msg, log_ns, clock, names)
+    except RecordingError:
+        raise
     except AnyReaderError as exc:
         raise RecordingError(f"bag {path} is not readable ({exc})") from exc
     except (OSError, ValueError, KeyError) as exc:
@@ -192,13 +195,13 @@ def _read_message(s: _Series, msg: Any, log_ns: int, clock: str, names: tuple[st
         if len(hits) != len(names):
             missing = [n for n in names if n not in msg_names]
             raise RecordingError(
-                f"topic {s.topic!r}: a JointState message lacks joints {missing}; "
+                f"bag {s.bag}: topic {s.topic!r}: a JointState message lacks joints {missing}; "
                 f"it names {msg_names} (set joint_names)"
             )
         pos = np.asarray(msg.position, dtype=float)
         if pos.shape[0] != len(msg_names):
             raise RecordingError(
-                f"topic {s.topic!r}: a JointState message has {len(msg_names)} names "
+                f"bag {s.bag}: topic {s.topic!r}: a JointState message has {len(msg_names)} names "
                 f"but {pos.shape[0]} positions"
             )
         row = {f"joint_{i + 1}": pos[msg_names.index(n)] for i, n in enumerate(names)}
@@ -245,7 +248,7 @@ def _arrays(path: Path, s: _Series, clock: str) -> tuple[np.ndarray, dict[str, n
     dup = np.flatnonzero(np.diff(stamps) <= 0)
     if dup.size:
         raise RecordingError(
-            f"bag {path}: topic {s.topic!r} has {dup.size + 1} messages sharing stamps "
+            f"bag {path}: topic {s.topic!r} has {dup.size} messages repeating an earlier stamp "
             f"(first at {stamps[dup[0]]} ns); try clock='bag' or remove the duplicates"
         )
     if "base_yaw" in cols:

@@ -152,7 +152,8 @@ def _check_time(label: str, t: np.ndarray) -> None:
         i = int(bad[0]) + 1
         raise RecordingError(
             f"{label}: column 't' is not strictly increasing at row {i} "
-            f"(t[{i - 1}] = {t[i - 1]!r}, t[{i}] = {t[i]!r})"
+            f"(t[{i - 1}] = {float(t[i - 1])!r}, t[{i}] = {float(t[i])!r}); "
+            "sort or de-duplicate the rows"
         )
 
 

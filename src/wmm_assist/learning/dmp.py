@@ -129,7 +129,12 @@ def default_basis(params: DmpParams, duration: float) -> tuple[np.ndarray, np.nd
     ``sigma_i = |c_{i+1} - c_i| / sqrt(2 ln(1 / overlap))`` (the last reuses its neighbour's).
     """
     positive("duration", duration)
-    r = np.linspace(0.0, duration, params.n_basis)
+    n = params.n_basis
+    k = math.sqrt(2.0 * math.log(1.0 / params.overlap))
+    if params.basis_space == "time":
+        gap = duration / (n - 1)
+        return np.arange(n) * gap, np.full(n, gap / k)
+    r = np.linspace(0.0, duration, n)
     centres = basis_argument(r, params, duration)
     gaps = np.abs(np.diff(centres))
     if not np.all(gaps > 0.0):
@@ -137,7 +142,7 @@ def default_basis(params: DmpParams, duration: float) -> tuple[np.ndarray, np.nd
             "basis centres coincide in phase (the phase hardly changes over the demonstration);"
             " use basis_space='time'"
         )
-    widths = np.append(gaps, gaps[-1]) / math.sqrt(2.0 * math.log(1.0 / params.overlap))
+    widths = np.append(gaps, gaps[-1]) / k
     return centres, widths
 
 
@@ -145,13 +150,31 @@ def design_matrix(
     r, params: DmpParams, duration: float, centres: np.ndarray, widths: np.ndarray
 ) -> np.ndarray:
     """``Phi`` of eq 21: row ``k`` is ``kappa_k psi_i(kappa_k) / sum_j psi_j``, shape (P, N)."""
-    x = basis_argument(r, params, duration)
+    r = np.asarray(r, dtype=float)
     kappa = phase(r, params, duration)
-    z = (x[:, None] - centres[None, :]) / widths[None, :]
-    # subtracting the row minimum of z^2 keeps the normalisation finite far from every centre
-    q = 0.5 * z * z
-    psi = np.exp(-(q - q.min(axis=1, keepdims=True)))
-    return psi * (kappa / psi.sum(axis=1))[:, None]
+    x = r if params.basis_space == "time" else kappa
+    h = 0.5 / (widths * widths)
+    # -h (x - c)^2 = -h x^2 + 2 h c x - h c^2, all N columns in one (P, 3) @ (3, N) product
+    coef = np.empty((3, h.size))
+    coef[0] = -h
+    np.multiply(h, centres, out=coef[1])
+    coef[2] = coef[1] * centres
+    coef[1] *= 2.0
+    coef[2] *= -1.0
+    xs = np.empty((x.size, 3))
+    np.multiply(x, x, out=xs[:, 0])
+    xs[:, 1] = x
+    xs[:, 2] = 1.0
+    q = xs @ coef
+    psi = np.exp(q, out=q)
+    total = psi.sum(axis=1)
+    if not total.min() > 1e-250:
+        # far from every centre: shift each row by its largest exponent before normalising
+        q = -h * (x[:, None] - centres) ** 2
+        psi = np.exp(q - q.max(axis=1, keepdims=True))
+        total = psi.sum(axis=1)
+    psi *= (kappa / total)[:, None]
+    return psi
 
 
 def forcing_targets(
@@ -160,13 +183,13 @@ def forcing_targets(
     """``f_demo`` of eq 20, shape (P, D), and the goal used, shape (D,).
 
     ``f_demo = tau^2 m_ddot - alpha_n (beta_n (g - m) - tau m_dot)``. Derivatives missing are
-    taken by ``numpy.gradient`` (second order inside, first order at the ends). ``goal`` may be
+    taken by :func:`gradient` (second order everywhere). ``goal`` may be
     shape (D,) (a fixed attractor; default: the last sample) or (P, D) (a moving attractor).
     """
     t = np.asarray(t, dtype=float)
     m = _as_2d(m)
-    m_dot = np.gradient(m, t, axis=0) if m_dot is None else _as_2d(m_dot)
-    m_ddot = np.gradient(m_dot, t, axis=0) if m_ddot is None else _as_2d(m_ddot)
+    m_dot = gradient(m, t) if m_dot is None else _as_2d(m_dot)
+    m_ddot = gradient(m_dot, t) if m_ddot is None else _as_2d(m_ddot)
     if goal is None:
         g = m[-1]
     else:
@@ -178,7 +201,8 @@ def forcing_targets(
         if g.shape not in ((m.shape[1],), m.shape):
             raise ParameterError("goal.shape", g.shape, f"({m.shape[1]},) or {m.shape}")
     tau, a, b = params.tau, params.alpha_n, params.beta_n
-    f = tau * tau * m_ddot - a * (b * (g - m) - tau * m_dot)
+    f = (tau * tau) * m_ddot + (a * tau) * m_dot
+    f -= (a * b) * (g - m)
     return f, (g if g.ndim == 1 else g[-1])
 
 
@@ -202,19 +226,17 @@ def fit_weights(phi: np.ndarray, f: np.ndarray, params: DmpParams) -> np.ndarray
     if params.regularization > 0.0:
         gram = gram + params.regularization * np.eye(n)
     rhs = phi.T @ f
+    # Cholesky only to test the rank: a pivot below 1e-10 of the largest means Phi^T Phi is
+    # numerically singular (condition number above ~1e20)
     try:
-        chol = np.linalg.cholesky(gram)
-    except np.linalg.LinAlgError as exc:
-        raise LearningError(
-            f"the DMP fit is rank deficient ({phi.shape[0]} samples, {n} basis functions)"
-        ) from exc
-    d = np.diag(chol)
-    if d.min() <= 1e-10 * d.max():
+        d = np.diag(np.linalg.cholesky(gram))
+    except np.linalg.LinAlgError:
+        d = np.zeros(1)
+    if not d.min() > 1e-10 * d.max():
         raise LearningError(
             f"the DMP fit is rank deficient ({phi.shape[0]} samples, {n} basis functions)"
         )
-    y = np.linalg.solve(chol, rhs)
-    return np.linalg.solve(chol.T, y).T
+    return np.linalg.solve(gram, rhs).T
 
 
 class Dmp:
@@ -266,7 +288,7 @@ class Dmp:
         m = _as_2d(finite_array("m", m))
         if m.shape[0] != t.shape[0]:
             raise ParameterError("m.shape", m.shape, f"({t.shape[0]}, D)")
-        if t.shape[0] < p.n_basis or not np.all(np.diff(t) > 0):
+        if t.shape[0] < p.n_basis or not (t[1:] > t[:-1]).all():
             raise LearningError(
                 f"need a strictly increasing time axis with at least {p.n_basis} samples"
             )
@@ -277,16 +299,21 @@ class Dmp:
             self.centres_, self.widths_ = default_basis(p, self.duration_)
         else:
             self.centres_, self.widths_ = self._centres.copy(), self._widths.copy()
-        f, g = forcing_targets(s, m, p, goal, m_dot, m_ddot)
+        v = gradient(m, s) if m_dot is None else _as_2d(finite_array("m_dot", m_dot))
+        f, g = forcing_targets(s, m, p, goal, v, m_ddot)
         phi = design_matrix(r, p, self.duration_, self.centres_, self.widths_)
         self.weights_ = fit_weights(phi, f, p)
         self.f_demo_ = f
-        self.residual_ = np.sqrt(np.mean((phi @ self.weights_.T - f) ** 2, axis=0))
+        self._phi = phi
         self.start_ = m[0].copy()
-        v0 = np.gradient(m, s, axis=0)[0] if m_dot is None else _as_2d(m_dot)[0]
-        self.start_velocity_ = np.asarray(v0, dtype=float).copy()
+        self.start_velocity_ = v[0].copy()
         self.goal_ = np.asarray(g, dtype=float).reshape(-1).copy()
         return self
+
+    @property
+    def residual_(self) -> np.ndarray:
+        """RMS of ``Phi W - F`` at the fit, per dimension, shape (D,)."""
+        return np.sqrt(np.mean((self._phi @ self.weights_.T - self.f_demo_) ** 2, axis=0))
 
     def forcing(self, s) -> np.ndarray:
         """Learned forcing term ``f`` at times ``s`` (s) since the start, shape (P, D)."""
@@ -297,8 +324,13 @@ class Dmp:
         return phi @ self.weights_.T
 
     def rollout(
-        self, dt: float | None = None, t_end: float | None = None, start=None, goal=None,
-        start_velocity=None, substeps: int = 4,
+        self,
+        dt: float | None = None,
+        t_end: float | None = None,
+        start=None,
+        goal=None,
+        start_velocity=None,
+        substeps: int = 4,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Integrate eqs 10-11 from ``start`` (RK4, ``substeps`` per output sample).
 
@@ -341,6 +373,24 @@ class Dmp:
                 k += 1
             out_m[i], out_v[i] = y, n / tau
         return t, out_m, out_v
+
+
+def gradient(y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Derivative of ``y`` along axis 0: ``numpy.gradient(y, t, axis=0, edge_order=2)``, faster.
+
+    Second-order central differences inside and second-order one-sided ones at the two ends.
+    ``y`` shape (P, D), ``t`` shape (P,) increasing, P >= 3.
+    """
+    h = t[1:] - t[:-1]
+    h_lo, h_hi = h.min(), h.max()
+    if y.shape[0] < 3 or h_hi - h_lo > 1e-9 * h_hi:
+        return np.gradient(y, t, axis=0, edge_order=2 if y.shape[0] > 2 else 1)
+    out = np.empty_like(y)
+    np.subtract(y[2:], y[:-2], out=out[1:-1])
+    out[0] = 4.0 * y[1] - 3.0 * y[0] - y[2]
+    out[-1] = 3.0 * y[-1] - 4.0 * y[-2] + y[-3]
+    out *= 1.0 / (h_lo + h_hi)
+    return out
 
 
 def _as_2d(a) -> np.ndarray:

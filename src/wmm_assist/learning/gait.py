@@ -76,15 +76,18 @@ class GaitParams:
     segment : SegmentParams
     combine : {"mean", "all"}
         Fit the average of the resampled gaits (default) or all gaits in one regression.
-    attractor : {"final", "moving"}
-        ``g_demo`` in eq 20: the gait's final point (the paper, Sec. 5.2), or the moving
-        attractor ``m_dot_ave (s + tau / beta_n)`` that eq 17 produces at steady walking.
+    attractor : {"moving", "final"}
+        ``g_demo`` in eq 20. ``"moving"`` (default): the attractor
+        ``m_dot_ave (s + tau / beta_n)`` that eq 17 produces during steady walking, so the cloned
+        gait is reproduced by the cooperative DMP. ``"final"``: the gait's final point (Sec. 5.2
+        as printed); cloned under the moving attractor it distorts the gait and pushes the
+        walker backwards at each gait start (docs/parts/dmp.md).
     """
 
     dmp: DmpParams = field(default_factory=DmpParams)
     segment: SegmentParams = field(default_factory=SegmentParams)
     combine: str = "mean"
-    attractor: str = "final"
+    attractor: str = "moving"
 
     def __post_init__(self):
         if self.combine not in ("mean", "all"):
@@ -115,9 +118,7 @@ class GaitSegmentation:
     displacement: np.ndarray
 
 
-def estimate_period(
-    t, v, min_period: float = 0.5, max_period: float = 5.0
-) -> float:
+def estimate_period(t, v, min_period: float = 0.5, max_period: float = 5.0) -> float:
     """Dominant period (s) of a velocity signal by autocorrelation.
 
     The biased autocorrelation of ``v - mean(v)`` is searched for its highest local maximum with
@@ -128,11 +129,11 @@ def estimate_period(
     v = np.asarray(v, dtype=float)
     dt = (t[-1] - t[0]) / (t.size - 1)
     x = v - v.mean()
+    if not np.std(x) > 1e-6 * max(abs(float(v.mean())), 1e-3):
+        raise LearningError("the velocity is constant: no gait to detect")
     n = x.size
     spec = np.fft.rfft(x, 2 * n)
     r = np.fft.irfft(spec * np.conj(spec), 2 * n)[:n]
-    if not r[0] > 0:
-        raise LearningError("the velocity is constant: no gait to detect")
     r = r / r[0]
     lo = max(1, int(math.floor(min_period / dt)))
     hi = min(n - 2, int(math.ceil(max_period / dt)))
@@ -216,7 +217,9 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
     if boundaries is None:
         boundaries = [None] * len(recs)
     if len(boundaries) != len(recs):
-        raise ParameterError("boundaries", len(boundaries), f"one entry per recording ({len(recs)})")
+        raise ParameterError(
+            "boundaries", len(boundaries), f"one entry per recording ({len(recs)})"
+        )
     pieces = []  # (t, x, bounds) per recording
     for i, (rec, b) in enumerate(zip(recs, boundaries, strict=True)):
         t, x, v = _columns(rec, i)

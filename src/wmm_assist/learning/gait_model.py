@@ -105,7 +105,9 @@ class GaitModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model as a ``"gait-dmp"`` model file; returns the path written."""
-        arrays = {k: getattr(self, k) for k in ("weights", "centres", "widths", "periods", "m_demo")}
+        arrays = {
+            k: getattr(self, k) for k in ("weights", "centres", "widths", "periods", "m_demo")
+        }
         params = {
             "dmp": self.params.to_dict(),
             "t_demo": self.t_demo,

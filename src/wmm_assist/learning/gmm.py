@@ -308,8 +308,7 @@ def fit_gmm(X, params: GMMParams = GMMParams()) -> GaussianMixture:
     history = []
     previous = -np.inf
     converged = False
-    n_iter = 0
-    for n_iter in range(1, params.max_iter + 1):
+    for _ in range(params.max_iter):
         wlp = _log_prob_kn(XT, np.log(weights), means, prec_chol, log_det_half)
         log_norm = _logsumexp_cols(wlp)
         current = float(np.mean(log_norm))
@@ -327,7 +326,7 @@ def fit_gmm(X, params: GMMParams = GMMParams()) -> GaussianMixture:
         covs,
         reg_covar=reg,
         converged_=converged,
-        n_iter_=n_iter,
+        n_iter_=len(history),
         lower_bounds_=np.asarray(history),
     )
 

@@ -68,6 +68,8 @@ class MarginalWeights:
         self.whiten = np.ascontiguousarray(linv.reshape(k * di, di))  # stacked L_k^-1
         self.offset = np.einsum("kij,kj->ki", linv, mu - self.reference).reshape(k * di)
         self.log_norm = log_priors - log_det_half - 0.5 * di * LOG_2PI  # (K,)
+        # -0.5 * block sums: (y * y) @ half_sum = -0.5 |y_k|^2 for the stacked y, (K Di,) -> (K,)
+        self._half_sum = np.kron(np.eye(k), np.full((di, 1), -0.5))
 
     def log_weights(self, X: np.ndarray) -> np.ndarray:
         """Unnormalised ``log pi_k N(x_n | mu_k, S_k)``, shape (N, K), for X of shape (N, D_i)."""
@@ -92,13 +94,16 @@ class MarginalWeights:
 
         Raises ParameterError when x is non-finite (NaN propagates to every log weight).
         """
-        y = (self.whiten @ xc - self.offset).reshape(self.n_components, self.n_inputs)
-        lw = self.log_norm - 0.5 * np.einsum("ki,ki->k", y, y)
+        if not math.isfinite(xc @ xc):  # NaN or inf in x (checked before it can warn)
+            raise ParameterError("x", xc + self.reference, "a finite query")
+        y = self.whiten @ xc - self.offset
+        lw = self.log_norm + (y * y) @ self._half_sum
         m = lw.max()
         if not math.isfinite(m):
             raise ParameterError(
-                "x", xc + self.reference, "a finite query within finite Mahalanobis distance "
-                "of some component"
+                "x",
+                xc + self.reference,
+                "a finite query within finite Mahalanobis distance of some component",
             )
         return np.exp(lw - m)
 
@@ -128,8 +133,9 @@ class GMR:
         else:
             o_idx = _check_indices("output_indices", output_indices, d)
         if np.intersect1d(i_idx, o_idx).size:
-            raise ParameterError("output_indices", output_indices,
-                                 "indices disjoint from input_indices")
+            raise ParameterError(
+                "output_indices", output_indices, "indices disjoint from input_indices"
+            )
         self.gmm = gmm
         self.input_indices = i_idx
         self.output_indices = o_idx
@@ -151,7 +157,9 @@ class GMR:
         b0 = self.offsets + np.einsum("koi,i->ko", a, x0)
         self._b0 = b0
         ab = np.concatenate([a, b0[:, :, None]], axis=2)  # (K, Do, Di + 1)
-        self._ab = np.ascontiguousarray(ab.reshape(gmm.n_components, -1))
+        # a trailing column of ones makes w @ _ab also return sum_k w_k
+        k = gmm.n_components
+        self._ab = np.ascontiguousarray(np.hstack([ab.reshape(k, -1), np.ones((k, 1))]))
 
     @property
     def n_inputs(self) -> int:
@@ -175,8 +183,10 @@ class GMR:
             raise ParameterError("x.shape", x.shape, f"shape ({self.n_inputs},)")
         xc = x - self._inputs.reference
         w = self._inputs.unnormalised_one(xc)  # raises on NaN / inf
-        r = (w @ self._ab).reshape(self.n_outputs, self.n_inputs + 1)
-        return (r[:, :-1] @ xc + r[:, -1]) / w.sum()
+        r = w @ self._ab
+        total = r[-1]
+        r = r[:-1].reshape(self.n_outputs, self.n_inputs + 1)
+        return (r[:, :-1] @ xc + r[:, -1]) / total
 
     def weights(self, X) -> np.ndarray:
         """Input-marginal responsibilities ``h_k(x_n)``, shape (N, K), for X of shape (N, D_i)."""
@@ -209,8 +219,9 @@ class GMR:
         if X.shape[0] != 1:
             raise ParameterError("x", x, f"one query of shape ({self.n_inputs},)")
         h = self._inputs.weights(X)[0]
-        return GaussianMixture(h / h.sum(), self._component_means(X)[0],
-                               self.conditional_covariances)
+        return GaussianMixture(
+            h / h.sum(), self._component_means(X)[0], self.conditional_covariances
+        )
 
     def _component_means(self, X: np.ndarray) -> np.ndarray:
         """``m_k(x_n) = A_k x_n + b_k``, shape (N, K, D_o)."""

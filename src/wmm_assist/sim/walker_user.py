@@ -130,9 +130,7 @@ class WalkerUserParams:
         nonnegative("lean_amplitude", self.lean_amplitude)
         if self.lean_phase is not None:
             in_range("lean_phase", self.lean_phase, -1e3, 1e3)
-        in_range(
-            "vertical_max", self.vertical_max, self.lean_load + self.lean_amplitude, math.inf
-        )
+        in_range("vertical_max", self.vertical_max, self.lean_load + self.lean_amplitude, math.inf)
         in_range("yaw_torque", self.yaw_torque, -1e3, 1e3)
         nonnegative("speed_time_constant", self.speed_time_constant)
         positive("approach_speed", self.approach_speed)
@@ -252,7 +250,9 @@ class WalkerUser:
         stumbling, halted = self._stumbling(t)
 
         omega_t = 2.0 * math.pi * t / self.gait_period_
-        v_int = self._w * self._pace * self.mean_speed_ * (1.0 + p.speed_amplitude * math.sin(omega_t))
+        v_int = (
+            self._w * self._pace * self.mean_speed_ * (1.0 + p.speed_amplitude * math.sin(omega_t))
+        )
 
         if self._holding and gap > p.max_reach:
             self._holding = False

@@ -1,0 +1,176 @@
+"""The simulation loop: a controller at its own rate over the physics, the people in between,
+and a log of every signal.
+
+Rates (defaults): physics 1 kHz (the scene's step), people 250 Hz (their forces are held between
+their steps), controller 100 Hz. The F/T sensor has its own rate and latency
+(:mod:`wmm_assist.sim.sensor`). The log has one row per controller tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..io.recording import Recording, RecordingBuilder
+from ..validation import positive
+from .person import PointState
+from .robot_iface import Command, RobotState, SimRobot
+
+
+class Controller(Protocol):
+    """Anything with ``step(dt, state) -> Command``; ``signals()`` (optional) adds log columns."""
+
+    def step(self, dt: float, state: RobotState) -> Command: ...
+
+
+@dataclass
+class Contact:
+    """A person holding the robot (or the object): ``person.step`` gets the state of
+    ``state_site`` and its force is split equally over ``force_sites``."""
+
+    name: str
+    person: Any
+    state_site: str
+    force_sites: Sequence[str] = ()
+
+    def sites(self) -> Sequence[str]:
+        return self.force_sites or (self.state_site,)
+
+
+@dataclass(frozen=True)
+class Rates:
+    control_hz: float = 100.0
+    people_hz: float = 250.0
+
+    def __post_init__(self):
+        positive("control_hz", self.control_hz)
+        positive("people_hz", self.people_hz)
+
+
+class Simulation:
+    """Runs a controller against the simulated robot and people; returns a :class:`Recording`."""
+
+    def __init__(self, robot: SimRobot, contacts: Sequence[Contact] = (), rates: Rates = Rates()):
+        self.robot = robot
+        self.contacts = list(contacts)
+        self.rates = rates
+        h = robot.model.opt.timestep
+        self.physics_per_people = max(1, round(1.0 / (rates.people_hz * h)))
+        self.people_per_control = max(
+            1, round(1.0 / (rates.control_hz * h * self.physics_per_people))
+        )
+        self.dt_people = self.physics_per_people * h
+        self.dt_control = self.people_per_control * self.dt_people
+
+    def run(
+        self,
+        controller: Controller,
+        duration: float,
+        q0,
+        *,
+        seed: int = 0,
+        schedule: Sequence[tuple[float, Callable[[], None]]] = (),
+        progress: Callable[[float], None] | None = None,
+        stop_when: Callable[[RobotState], bool] | None = None,
+        metadata: dict | None = None,
+    ) -> Recording:
+        """Simulate ``duration`` s from ``q0`` (10,). ``schedule`` holds (time, action) pairs run
+        once when the time is reached (e.g. hanging a payload); ``progress`` gets the fraction
+        done; ``stop_when`` ends the run early."""
+        positive("duration", duration)
+        robot = self.robot
+        robot.reset(q0, seed=seed)
+        for i, c in enumerate(self.contacts):
+            c.person.reset(seed + 1000 * (i + 1))
+        if hasattr(controller, "reset"):
+            controller.reset()
+        pending = sorted(schedule, key=lambda e: e[0])
+        builder: RecordingBuilder | None = None
+        forces = {c.name: np.zeros(3) for c in self.contacts}
+        plogs: dict[str, dict] = {c.name: {} for c in self.contacts}
+        events: list[tuple[float, str, str]] = []
+        n_ticks = int(round(duration / self.dt_control))
+        state = robot.read()
+        for tick in range(n_ticks):
+            t = robot.t
+            while pending and pending[0][0] <= t + 1e-9:
+                pending.pop(0)[1]()
+            cmd = controller.step(self.dt_control, state)
+            robot.send(cmd)
+            for _ in range(self.people_per_control):
+                robot.clear_forces()
+                tp = robot.t
+                for c in self.contacts:
+                    pos, vel = robot.point_state(c.state_site)
+                    out = c.person.step(tp, self.dt_people, PointState(pos, vel))
+                    f = np.asarray(out.force, dtype=float)
+                    forces[c.name] = f
+                    plogs[c.name] = out.log
+                    for ev in out.log.get("events", ()) or ():
+                        events.append((tp, f"{c.name}:{ev}", ""))
+                    sites = c.sites()
+                    for s in sites:
+                        robot.apply_force(s, f / len(sites))
+                robot.advance(robot.model.opt.timestep, self.physics_per_people)
+            state = robot.read()
+            row = self._row(state, cmd, forces, plogs, controller)
+            if builder is None:
+                builder = RecordingBuilder(list(row), capacity=n_ticks + 1)
+                keys = set(row)
+            elif row.keys() != keys:
+                row = {k: row.get(k, np.nan) for k in builder.names}
+            builder.append(row)
+            if progress is not None and tick % 50 == 0:
+                progress(tick / n_ticks)
+            if stop_when is not None and stop_when(state):
+                break
+        if progress is not None:
+            progress(1.0)
+        events.extend(getattr(controller, "events", ()))
+        for t_ev, name, detail in sorted(events, key=lambda e: e[0]):
+            builder.add_event(t_ev, name, detail)
+        return builder.build(metadata=metadata or {})
+
+    def _row(self, s: RobotState, cmd: Command, forces, plogs, controller) -> dict[str, float]:
+        row: dict[str, float] = {"t": s.t}
+        row.update(
+            base_x=s.q[0], base_y=s.q[1], base_yaw=s.q[2],
+            base_vx=s.q_dot[0], base_vy=s.q_dot[1], base_wz=s.q_dot[2],
+        )  # fmt: skip
+        for i in range(7):
+            row[f"joint_{i + 1}"] = s.q[3 + i]
+        for i in range(7):
+            row[f"tau_{i + 1}"] = s.arm_torque[i]
+        for i, name in enumerate(("FL", "FR", "RL", "RR")):
+            row[f"wheel_{name}"] = cmd.wheel_rates[i]
+        for i in range(7):
+            row[f"cmd_joint_{i + 1}"] = cmd.arm_rates[i]
+        for i, a in enumerate("xyz"):
+            row[f"tool_{a}"] = s.tool_pos[i]
+        for i, a in enumerate("xyz"):
+            row[f"tool_v{a}"] = s.tool_vel[i]
+        w = s.wrench_world if s.wrench_world is not None else np.full(6, np.nan)
+        for i, k in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
+            row[k] = w[i]
+        for name, f in forces.items():
+            for i, a in enumerate("xyz"):
+                row[f"{name}_f{a}"] = f[i]
+            for key, val in plogs[name].items():
+                if isinstance(val, bool | int | float | np.floating) and not isinstance(val, str):
+                    row[f"{name}_{key}"] = float(val)
+        sig = getattr(controller, "signals", None)
+        if sig is not None:
+            for key, val in sig().items():
+                row[f"ctrl_{key}"] = float(val)
+        return row
+
+
+def check_duration(name: str, value: float, low: float, high: float) -> float:
+    v = positive(name, value)
+    if not (low <= v <= high):
+        raise ParameterError(name, value, f"a duration in [{low}, {high}] s")
+    return v

@@ -1,0 +1,177 @@
+"""Cooperative DMP controller (eqs 15-19, Algorithm 2): rest, cloning, emergency, numerics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wmm_assist.errors import ParameterError
+from wmm_assist.learning.coop_dmp import CoopDmpParams, CooperativeDmp
+from wmm_assist.learning.gait import learn_gait, segment_gaits
+
+T = 2.25
+DT = 0.01
+
+
+def v_demo(t):
+    return 0.174 + 0.08 * np.sin(2 * np.pi * t / T) + 0.03 * np.sin(4 * np.pi * t / T + 0.5)
+
+
+def x_demo(t):
+    w = 2 * np.pi / T
+    return (
+        0.174 * t
+        + 0.08 / w * (1 - np.cos(w * t))
+        + 0.03 / (2 * w) * (math.cos(0.5) - np.cos(2 * w * t + 0.5))
+    )
+
+
+@pytest.fixture(scope="module")
+def model():
+    t = np.arange(0, 20, DT)
+    return learn_gait({"t": t, "x": x_demo(t), "x_dot": v_demo(t)})
+
+
+def run(ctrl, n, xdot_f=0.0, f_x=0.0, f_z=-10.0):
+    return [ctrl.step(DT, xdot_f, f_x, f_z) for _ in range(n)]
+
+
+def test_params_validation():
+    with pytest.raises(ParameterError, match="eta"):
+        CoopDmpParams(eta=0.0)
+    with pytest.raises(ParameterError, match="release"):
+        CoopDmpParams(release="never")
+    with pytest.raises(ParameterError, match="f_z_contact"):
+        CoopDmpParams(f_z_contact=50.0)
+
+
+def test_without_contact_the_walker_stays_put(model):
+    ctrl = CooperativeDmp(model)
+    ctrl.reset(0.7)
+    out = run(ctrl, 300, f_z=0.0)
+    assert all(o.m == 0.7 and o.m_dot == 0.0 and o.delta1 == 0 for o in out)
+
+
+def test_cloned_gait_reproduces_the_demonstrated_velocity(model):
+    ctrl = CooperativeDmp(model)
+    ctrl.reset(0.0)
+    out = run(ctrl, 10 * 225)
+    assert all(o.delta1 == 1 and o.delta2 == 0 for o in out)
+    v = np.array([o.m_dot for o in out[-225:]])
+    assert np.mean(v) == pytest.approx(model.m_dot_ave, rel=1e-3)
+    # the phase restarts every T_demo: the last gait starts at a demo gait boundary (velocity min)
+    ts = np.arange(0, 20, DT)
+    t0 = segment_gaits(ts, x_demo(ts), v_demo(ts)).bounds[0, 0]
+    err = np.abs(v - v_demo(t0 + DT * np.arange(1, 226)))
+    assert err.max() < 0.01  # m/s, against a 0.19 m/s peak-to-peak gait
+
+
+def test_letting_go_brings_the_walker_to_rest(model):
+    ctrl = CooperativeDmp(model)
+    ctrl.reset(0.0)
+    run(ctrl, 700, xdot_f=0.05)
+    g = ctrl.g
+    out = run(ctrl, 1000, f_z=0.0)
+    assert all(o.delta1 == 0 and o.g == g for o in out)
+    assert abs(out[-1].m_dot) < 1e-4
+    assert abs(out[-1].m - g) < 1e-3
+    # critically damped spring to g: no overshoot past the frozen attractor
+    assert max(o.m for o in out) <= g + 1e-9
+
+
+def test_emergency_latches_limit_and_never_passes_it(model):
+    ctrl = CooperativeDmp(model)
+    ctrl.reset(0.0)
+    before = run(ctrl, 800, xdot_f=0.05, f_x=8.0)[-1]
+    out = run(ctrl, 400, f_x=8.0, f_z=-52.0)
+    m_l = out[0].m_limit
+    assert m_l == pytest.approx(max(before.g, before.m) + 0.01)
+    assert all(o.delta2 == 1 and o.delta1 == 0 and o.m_limit == m_l for o in out)
+    assert all(o.m < m_l and o.barrier < 0 for o in out)
+    assert all(o.g == out[0].g for o in out)
+    assert abs(out[-1].m_dot) < 0.005  # stopped
+    # back to a normal load at rest: the emergency clears and nothing moves without contact
+    after = run(ctrl, 300, f_z=0.0)
+    assert after[-1].delta2 == 0 and after[-1].reason == ""
+    assert abs(after[-1].m - after[0].m) < 1e-3
+
+
+def test_release_reset_needs_reset(model):
+    ctrl = CooperativeDmp(model, CoopDmpParams(release="reset"))
+    ctrl.reset(0.0)
+    run(ctrl, 200)
+    run(ctrl, 5, f_z=-60.0)
+    out = run(ctrl, 500)
+    assert all(o.delta2 == 1 and o.delta1 == 0 for o in out)
+    ctrl.reset(out[-1].m)
+    assert ctrl.step(DT, 0.0, 0.0, -10.0).delta2 == 0
+
+
+def test_invalid_input_stops_with_reason(model):
+    ctrl = CooperativeDmp(model)
+    ctrl.reset(0.0)
+    run(ctrl, 300)
+    o = ctrl.step(DT, float("nan"), 0.0, -10.0)
+    assert o.delta2 == 1 and o.reason == "invalid input"
+    assert math.isfinite(o.m_dot)
+
+
+def test_barrier_step_satisfies_backward_euler(model):
+    """Inside an emergency the tick solves tau m_dot = n + A at the new state (eq 16)."""
+    ctrl = CooperativeDmp(model)
+    ctrl.reset(0.0)
+    run(ctrl, 500)
+    run(ctrl, 50, f_z=-50.0)
+    for _ in range(20):
+        o = ctrl.step(DT, 0.0, 0.0, -50.0)
+        assert o.delta2 == 1
+        want = (ctrl.n + o.barrier) / model.params.tau
+        assert o.m_dot == pytest.approx(want, rel=1e-8, abs=1e-12)
+
+
+def test_velocity_is_saturated(model):
+    ctrl = CooperativeDmp(model, CoopDmpParams(v_max=0.5))
+    ctrl.reset(0.0)
+    out = run(ctrl, 500, xdot_f=100.0)
+    assert max(abs(o.m_dot) for o in out) <= 0.5 + 1e-12
+    assert max(o.m_dot for o in out) == pytest.approx(0.5)
+
+
+forces = st.lists(
+    st.tuples(
+        st.floats(-2.0, 2.0),  # xdot_f, m/s
+        st.floats(-80.0, 80.0),  # f_x, N
+        st.floats(-80.0, 20.0),  # f_z, N
+        st.integers(1, 40),  # ticks held
+    ),
+    min_size=1,
+    max_size=25,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seq=forces, dt=st.sampled_from([0.002, 0.01, 0.033]))
+def test_random_forces_bounded_and_never_past_limit(model, seq, dt):
+    p = CoopDmpParams()
+    ctrl = CooperativeDmp(model, p)
+    ctrl.reset(0.0)
+    limit = None
+    m_prev = 0.0
+    for xdot_f, f_x, f_z, k in seq:
+        for _ in range(k):
+            o = ctrl.step(dt, xdot_f, f_x, f_z)
+            assert all(math.isfinite(v) for v in (o.m, o.m_dot, o.g, o.kappa, o.barrier))
+            assert abs(o.m_dot) <= p.v_max + 1e-12
+            assert abs(o.m - m_prev) <= p.v_max * dt * (1 + 1e-9) + 1e-12
+            if o.delta2:
+                if limit is None:
+                    limit = o.m_limit
+                assert o.m_limit == limit
+                assert o.m < limit
+            else:
+                limit = None
+            m_prev = o.m

@@ -1,0 +1,152 @@
+"""Gait segmentation, Algorithm 1 (learn_gait) and the gait model file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wmm_assist.errors import LearningError, ModelFileError, ParameterError
+from wmm_assist.io.modelfile import load_model, save_model
+from wmm_assist.learning.gait import (
+    GaitParams,
+    SegmentParams,
+    estimate_period,
+    learn_gait,
+    segment_gaits,
+)
+from wmm_assist.learning.gait_model import GaitModel
+
+
+def walk(period, duration=20.0, dt=0.01, noise=0.01, seed=0, v_ave=0.174, jitter=0.0):
+    """Synthetic walker recording: periodic velocity with slowly varying amplitude plus noise."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, dt)
+    if jitter:
+        t = t + rng.uniform(-jitter, jitter, t.size) * dt
+    amp = 1.0 + 0.25 * np.sin(2 * np.pi * t / 13.7)
+    ph = 2 * np.pi * t / period
+    v = v_ave + amp * (0.08 * np.sin(ph) + 0.03 * np.sin(2 * ph + 0.5))
+    v = v + rng.normal(0.0, noise, t.size)
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    return {"t": t, "x": x, "x_dot": v}
+
+
+@pytest.mark.parametrize("period", [1.2, 2.25, 3.1])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_period_recovered_within_2_percent(period, seed):
+    rec = walk(period, seed=seed)
+    assert abs(estimate_period(rec["t"], rec["x_dot"]) - period) < 0.02 * period
+    seg = segment_gaits(rec["t"], rec["x"], rec["x_dot"])
+    assert seg.periods.size >= 4
+    assert abs(seg.periods.mean() - period) < 0.02 * period
+    assert np.all(np.abs(seg.periods - period) < 0.3 * period)
+
+
+def test_segmentation_from_position_only_and_jittered_time():
+    rec = walk(2.25, jitter=0.2, noise=0.003)
+    seg = segment_gaits(rec["t"], rec["x"])
+    assert abs(seg.periods.mean() - 2.25) < 0.02 * 2.25
+
+
+def test_learn_gait_recovers_period_and_speed():
+    model = learn_gait([walk(2.25, seed=3), walk(2.25, seed=4, duration=12.0)])
+    assert abs(model.t_demo - 2.25) < 0.02 * 2.25
+    assert abs(model.m_dot_ave - 0.174) < 0.02 * 0.174
+    assert model.periods.size >= 8
+    assert model.m_demo.size == round(model.t_demo / 0.01)
+    assert model.weights.shape == (12,)
+
+
+def test_multiple_recordings_pool_their_gaits():
+    a, b = walk(2.25, seed=5), walk(2.25, seed=6, duration=10.0)
+    na = segment_gaits(a["t"], a["x"], a["x_dot"]).periods.size
+    nb = segment_gaits(b["t"], b["x"], b["x_dot"]).periods.size
+    assert learn_gait([a, b]).periods.size == na + nb
+
+
+def test_manual_boundaries():
+    rec = walk(2.0, noise=0.0)
+    b = np.array([1.0, 3.0, 5.0, 7.0])
+    seg = segment_gaits(rec["t"], rec["x"], boundaries=b)
+    np.testing.assert_allclose(seg.periods, [2.0, 2.0, 2.0])
+    np.testing.assert_allclose(
+        seg.displacement,
+        np.interp(b[1:], rec["t"], rec["x"]) - np.interp(b[:-1], rec["t"], rec["x"]),
+    )
+    model = learn_gait([rec], boundaries=[b])
+    assert model.t_demo == pytest.approx(2.0)
+    with pytest.raises(ParameterError, match="boundaries"):
+        segment_gaits(rec["t"], rec["x"], boundaries=[3.0, 1.0])
+
+
+def test_too_few_gaits_is_a_learning_error():
+    rec = walk(2.25, duration=4.0, noise=0.0)
+    with pytest.raises(LearningError, match="need at least 2"):
+        learn_gait(rec)
+    with pytest.raises(LearningError):
+        learn_gait({"t": np.arange(0, 5, 0.01), "x": 0.1 * np.arange(0, 5, 0.01)})
+
+
+def test_combine_all_matches_mean_on_clean_gaits():
+    rec = walk(2.25, noise=0.0)
+    rec["x_dot"] = None
+    rec.pop("x_dot")
+    clean = {"t": rec["t"], "x": 0.174 * rec["t"] + 0.03 * np.sin(2 * np.pi * rec["t"] / 2.25)}
+    mean = learn_gait(clean)
+    every = learn_gait(clean, GaitParams(combine="all"))
+    f_m = mean.forcing(np.linspace(0, mean.t_demo, 50))
+    f_a = every.forcing(np.linspace(0, mean.t_demo, 50))
+    assert np.max(np.abs(f_m - f_a)) < 0.02 * np.ptp(f_m)
+
+
+def test_attractor_final_fits_eq20_with_the_final_point():
+    clean = {"t": np.arange(0, 12, 0.01)}
+    clean["x"] = 0.174 * clean["t"] + 0.03 * np.sin(2 * np.pi * clean["t"] / 2.25)
+    final = learn_gait(clean, GaitParams(attractor="final"))
+    moving = learn_gait(clean)
+    assert final.attractor == "final" and moving.attractor == "moving"
+    # same gait, different g_demo: the two forcing terms differ by alpha beta (g_f - g_m(s))
+    s = np.linspace(0.2, 2.0, 10)
+    g_f = final.m_demo[-1]
+    g_m = moving.m_dot_ave * (s + 1.0)
+    diff = final.forcing(s) - moving.forcing(s)
+    np.testing.assert_allclose(diff, -4.0 * (g_f - g_m), atol=0.03)
+
+
+def test_segment_params_validation():
+    with pytest.raises(ParameterError, match="max_period"):
+        SegmentParams(min_period=2.0, max_period=1.0)
+    with pytest.raises(ParameterError, match="combine"):
+        GaitParams(combine="median")
+
+
+def test_save_load_round_trip_exact(tmp_path):
+    model = learn_gait(walk(2.25))
+    path = model.save(tmp_path / "gait")
+    assert path.suffix == ".npz"
+    back = GaitModel.load(path)
+    assert back == model
+    for k in ("weights", "centres", "widths", "periods", "m_demo"):
+        assert np.array_equal(getattr(back, k), getattr(model, k))
+    assert back.t_demo == model.t_demo and back.params == model.params
+
+
+def test_corrupt_or_mismatched_file_refused(tmp_path):
+    model = learn_gait(walk(2.25))
+    path = model.save(tmp_path / "gait.npz")
+    raw = bytearray(path.read_bytes())
+    raw[len(raw) // 2] ^= 0xFF
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(bytes(raw))
+    with pytest.raises(ModelFileError):
+        GaitModel.load(bad)
+    other = save_model(tmp_path / "other.npz", "gmm", 1, {"a": np.zeros(2)})
+    with pytest.raises(ModelFileError, match="gait-dmp"):
+        GaitModel.load(other)
+    arrays, params, _ = load_model(path, "gait-dmp")
+    arrays["weights"] = arrays["weights"][:5]
+    short = save_model(tmp_path / "short.npz", "gait-dmp", 1, arrays, params)
+    with pytest.raises(ModelFileError, match="weights"):
+        GaitModel.load(short)
+    with pytest.raises(ModelFileError, match="does not exist"):
+        GaitModel.load(tmp_path / "missing.npz")

@@ -1,0 +1,139 @@
+"""The simulated lab: sensor, base execution, torque saturation, determinism, logs."""
+
+import numpy as np
+import pytest
+
+from wmm_assist.io.recording import Recording
+from wmm_assist.robot import presets
+from wmm_assist.robot.mecanum import MecanumKinematics
+from wmm_assist.sim.robot_iface import Command, SimRobot
+from wmm_assist.sim.runner import Contact, Simulation
+from wmm_assist.sim.scene import ObjectConfig, Scene, SceneConfig
+from wmm_assist.sim.sensor import SensorConfig, SimulatedFTSensor
+
+
+class Hold:
+    """A controller that sends a fixed command."""
+
+    def __init__(self, cmd=None):
+        self.cmd = cmd or Command()
+
+    def step(self, dt, state):
+        return self.cmd
+
+
+def quiet_sensor():
+    return SimulatedFTSensor(SensorConfig(force_noise_N=0.0, torque_noise_Nm=0.0))
+
+
+@pytest.mark.parametrize("mass,arm_q", [(1.0, presets.COMANIP_ARM_Q), (3.0, presets.GEN3_HOME)])
+def test_sensor_reads_weight_of_hanging_payload(mass, arm_q):
+    scene = Scene(SceneConfig(end_effector="attachment"))
+    robot = SimRobot(scene, quiet_sensor())
+    sim = Simulation(robot)
+    q0 = presets.q_full(arm_q)
+    rec = sim.run(Hold(), 3.0, q0, schedule=[(0.0, lambda: scene.set_payload(mass))])
+    fz = rec["fz"][-100:].mean()  # world frame, tool weight removed, applied-to-robot sign
+    assert fz == pytest.approx(-mass * 9.81, rel=0.01)
+
+
+def test_sensor_noise_latency_and_range():
+    s = SimulatedFTSensor(SensorConfig(rate_hz=100.0, latency_s=0.02, force_noise_N=0.5))
+    s.reset(1)
+    assert s.read(0.0) is None
+    s.sample(0.0, np.array([1000.0, 0, 0, 0, 0, 0]))
+    assert s.read(0.01) is None  # not delivered before the latency
+    out = s.read(0.02)
+    assert out.out_of_range and out.wrench[0] == 500.0
+
+
+def test_commanded_twist_executed_and_wheel_limits_respected():
+    scene = Scene(SceneConfig(end_effector="walker"))
+    robot = SimRobot(scene, quiet_sensor())
+    kin = MecanumKinematics()
+    wheels = kin.wheel_rates([0.3, -0.2, 0.4])
+    rec = Simulation(robot).run(
+        Hold(Command(wheels, np.zeros(7))), 3.0, presets.q_full(presets.WALKER_ARM_Q)
+    )
+    yaw = rec["base_yaw"][-1]
+    body = kin.world_to_body(yaw, [rec["base_vx"][-1], rec["base_vy"][-1], rec["base_wz"][-1]])
+    np.testing.assert_allclose(body, [0.3, -0.2, 0.4], atol=2e-3)
+    fast = kin.wheel_rates([5.0, 0.0, 0.0])  # 65 rad/s asked, limit 13.1
+    rec = Simulation(robot).run(Hold(Command(fast, np.zeros(7))), 2.0, np.zeros(10))
+    v = np.hypot(rec["base_vx"], rec["base_vy"])
+    limit = kin.base.wheel_speed_limit * kin.base.wheel_radius
+    assert v.max() <= limit * 1.01
+    # the acceleration limit: speed grows no faster than 1 m/s^2
+    assert (
+        np.max(np.diff(v) / np.diff(rec["t"]))
+        <= kin.base.wheel_accel_limit * kin.base.wheel_radius * 1.05
+    )
+
+
+def test_arm_sags_and_saturates_beyond_torque_limit():
+    scene = Scene(SceneConfig(end_effector="attachment"))
+    robot = SimRobot(scene, quiet_sensor())
+    q0 = presets.q_full(presets.COMANIP_ARM_Q)
+    rec = Simulation(robot).run(Hold(), 3.0, q0, schedule=[(1.0, lambda: scene.set_payload(5.0))])
+    tau2 = np.abs(rec["tau_2"])
+    assert tau2.max() == pytest.approx(40.0, abs=1e-6)  # clamped at the limit
+    assert abs(rec["joint_2"][-1] - q0[4]) > 0.05  # the arm sagged
+    rec = Simulation(robot).run(Hold(), 2.0, q0, schedule=[(0.5, lambda: scene.set_payload(0.5))])
+    assert np.abs(rec["tau_2"]).max() < 40.0
+    assert abs(rec["joint_2"][-1] - q0[4]) < 0.02
+
+
+class Pusher:
+    """A person pushing with a constant force plus a seeded random jitter."""
+
+    def __init__(self, f):
+        self.f = np.asarray(f, float)
+
+    def reset(self, seed):
+        self.rng = np.random.default_rng(seed)
+
+    def step(self, t, dt, state):
+        from wmm_assist.sim.person import PersonOutput
+
+        return PersonOutput(self.f + self.rng.normal(0, 1.0, 3), {"x": float(state.position[0])})
+
+
+def run_pushed(seed):
+    scene = Scene(SceneConfig(end_effector="walker"))
+    robot = SimRobot(scene)
+    sim = Simulation(
+        robot, [Contact("user", Pusher([5.0, 0, -10.0]), "tool", ("handle_left", "handle_right"))]
+    )
+    kin = MecanumKinematics()
+    return sim.run(
+        Hold(Command(kin.wheel_rates([0.1, 0, 0]), np.zeros(7))),
+        1.0,
+        presets.q_full(presets.WALKER_ARM_Q),
+        seed=seed,
+    )
+
+
+def test_same_seed_identical_logs_and_round_trip(tmp_path):
+    a, b, c = run_pushed(3), run_pushed(3), run_pushed(4)
+    for name in a.names:
+        np.testing.assert_array_equal(a[name], b[name])
+    assert not np.array_equal(a["user_fx"], c["user_fx"])
+    for fmt in ("parquet", "csv"):
+        path = a.save(tmp_path / f"log.{fmt}")
+        back = Recording.load(path)
+        assert back == a
+
+
+def test_person_force_reaches_sensor():
+    rec = run_pushed(0)
+    # user force (5, 0, -10) N plus noise reaches the sensor (world frame, tool weight removed)
+    assert rec["fz"][20:].mean() == pytest.approx(-10.0, abs=1.0)
+
+
+def test_object_scene_and_bad_config():
+    scene = Scene(SceneConfig(end_effector="attachment", carried_object=ObjectConfig(mass=3.0)))
+    assert scene.tool_side_mass() == pytest.approx(3.0 + 0.4, abs=1e-3)
+    with pytest.raises(ValueError, match="object.mass"):
+        ObjectConfig(mass=-1.0)
+    with pytest.raises(ValueError, match="carried_object"):
+        SceneConfig(end_effector="walker", carried_object=ObjectConfig())
