@@ -6,8 +6,8 @@ Peers: Pinocchio (frame Jacobian on the project's URDF) and a plain numpy weight
 from __future__ import annotations
 
 import numpy as np
-from harness import Case
 
+from harness import Case
 from wmm_assist.robot import WeightedPinv, WmmModel
 
 

@@ -23,6 +23,8 @@ class Case:
     repeats: int = 2000
     # a case measuring something other than time returns the value itself (e.g. real-time factor)
     measure: Callable[[], list[float]] | None = None
+    # ... and its peer likewise
+    peer_measure: Callable[[], list[float]] | None = None
 
 
 def time_us(fn: Callable[[], object], repeats: int, warmup: int = 20) -> np.ndarray:
@@ -49,7 +51,12 @@ def run_case(case: Case) -> dict:
         "median": float(np.median(samples)),
         "p99": float(np.percentile(samples, 99)),
     }
-    if case.peer_fn is not None:
+    if case.peer_measure is not None:
+        peer = np.asarray(case.peer_measure(), dtype=float)
+        row["peer"] = case.peer
+        row["peer_median"] = float(np.median(peer))
+        row["ratio"] = row["median"] / row["peer_median"]
+    elif case.peer_fn is not None:
         peer = time_us(case.peer_fn, max(case.repeats // 4, 50))
         row["peer"] = case.peer
         row["peer_median"] = float(np.median(peer))

@@ -55,9 +55,11 @@ def test_commanded_twist_executed_and_wheel_limits_respected():
     rec = Simulation(robot).run(
         Hold(Command(wheels, np.zeros(7))), 3.0, presets.q_full(presets.WALKER_ARM_Q)
     )
-    yaw = rec["base_yaw"][-1]
-    body = kin.world_to_body(yaw, [rec["base_vx"][-1], rec["base_vy"][-1], rec["base_wz"][-1]])
+    body = [rec["base_vx"][-1], rec["base_vy"][-1], rec["base_wz"][-1]]  # logged in {b}
     np.testing.assert_allclose(body, [0.3, -0.2, 0.4], atol=2e-3)
+    # and the world pose integrates the body twist: speed in the world equals the body speed
+    v_world = np.hypot(np.diff(rec["base_x"]), np.diff(rec["base_y"])) / np.diff(rec["t"])
+    assert v_world[-1] == pytest.approx(np.hypot(0.3, -0.2), rel=0.02)
     fast = kin.wheel_rates([5.0, 0.0, 0.0])  # 65 rad/s asked, limit 13.1
     rec = Simulation(robot).run(Hold(Command(fast, np.zeros(7))), 2.0, np.zeros(10))
     v = np.hypot(rec["base_vx"], rec["base_vy"])

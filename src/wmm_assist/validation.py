@@ -23,14 +23,15 @@ def finite_array(name: str, value, shape: Sequence[int | None] | None = None) ->
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ParameterError(name, value, "an array of real numbers") from exc
-    if shape is not None:
+    if shape is not None and arr.shape != tuple(shape):
         ok = arr.ndim == len(shape) and all(
             s is None or s == d for s, d in zip(shape, arr.shape, strict=False)
         )
         if not ok:
             want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
             raise ParameterError(f"{name}.shape", arr.shape, f"shape {want}")
-    if not np.all(np.isfinite(arr)):
+    # the sum is finite for every finite array short of overflow; only then is the exact test run
+    if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():
         raise ParameterError(name, value, "finite values (no NaN or inf)")
     return arr
 

@@ -134,6 +134,8 @@ def headline_rows(runs: Sequence[ExperimentRun]) -> list[Row]:
     """The table rows: every headline of every experiment, met / short / info / missing / not run."""
     rows = []
     for run in runs:
+        if run.result is None and not run.headlines:  # e.g. its module is not installed
+            rows.append(Row(run.name, "(did not run)", "", None, "", None, "", NOT_RUN))
         for h in run.headlines:
             measured = None
             if run.result is None:
@@ -244,7 +246,7 @@ def render_markdown(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str |
     for r in rows:
         cells = [
             r.experiment,
-            f"{r.label} (`{r.key}`)",
+            f"{r.label} (`{r.key}`)" if r.key else r.label,
             fmt(r.paper, r.unit),
             fmt(r.measured, r.unit),
             r.goal or "\u2014",
@@ -327,7 +329,8 @@ def render_html(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str | Pat
     )
     for r in rows:
         parts.append(
-            f"<tr><td>{_e(r.experiment)}</td><td>{_e(r.label)} <code>{_e(r.key)}</code></td>"
+            f"<tr><td>{_e(r.experiment)}</td>"
+            f"<td>{_e(r.label)}{f' <code>{_e(r.key)}</code>' if r.key else ''}</td>"
             f'<td class="num">{_e(fmt(r.paper, r.unit))}</td>'
             f'<td class="num">{_e(fmt(r.measured, r.unit))}</td>'
             f"<td>{_e(r.goal or chr(0x2014))}</td>"

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -166,16 +166,17 @@ class ForceCapability:
         a = d.xaxis[self._jnt]  # (7, 3) world axes
         o = d.xanchor[self._jnt]  # (7, 3) world anchors
         p = d.site_xpos[self._site]
-        Jc = np.cross(a, p - o)  # (7, 3): column k of Jm
+        Jc = _cross(a, p - o)  # (7, 3): column k of Jm
         # dJ[j][:, i] = a_min(i,j) x J_max(i,j)
         lo, hi = self._lo, self._hi
-        dJ = np.cross(a[lo], Jc[hi])  # (7 j, 7 i, 3)
+        dJ = _cross(a[lo], Jc[hi])  # (7 j, 7 i, 3)
         M = self._D @ m.body_mass
         S = self._D @ (m.body_mass[:, None] * d.xipos)
-        G = np.cross(a, S - M[:, None] * o)  # (7, 3)
+        G = _cross(a, S - M[:, None] * o)  # (7, 3)
         tau_g = self._g * G[:, 2]
-        dtau = self._g * np.cross(a[lo], G[hi])[:, :, 2]  # [j, i] = d tau_i / d q_j
-        return Jc.T, np.transpose(dJ, (0, 2, 1)), tau_g, dtau.T
+        al, Gh = a[lo], G[hi]  # z of a_min x G_max: symmetric, [i, j] = d tau_i / d q_j
+        dtau = self._g * (al[..., 0] * Gh[..., 1] - al[..., 1] * Gh[..., 0])
+        return Jc.T, np.transpose(dJ, (0, 2, 1)), tau_g, dtau
 
     def terms_analytic(self, q) -> CapabilityTerms:
         """As :meth:`terms`, from the closed-form kinematics (used by :meth:`gradient`)."""
@@ -183,7 +184,7 @@ class ForceCapability:
         return self._terms_from(Jm, tau_g)
 
     def gradient(self, q) -> np.ndarray:
-        """grad_{q_m} sigma, shape (7,), analytic (1/(m^2 rad) units of sigma per rad)."""
+        """grad_{q_m} sigma, shape (7,), analytic (units of sigma per rad)."""
         p = self.params
         Jm, dJ, tau_g, dtau = self._kinematics(q)
         u = self._u
@@ -217,6 +218,17 @@ class ForceCapability:
         return np.concatenate((np.zeros(4), self.params.k_n * self.gradient(q)))
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (size 3); several times faster than np.cross for small arrays."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
 # -- weighted joint torque (Sec. 7.3) ---------------------------------------------------------
 def weighted_joint_torque(tau_e, w_tau=PAPER_W_TAU) -> float:
     """||tau_mw|| = sqrt(sum W_i tau_e_i^2 / sum W_i), Nm, for joint torques tau_e (7,)."""
@@ -228,10 +240,19 @@ def weighted_joint_torque(tau_e, w_tau=PAPER_W_TAU) -> float:
 
 
 def payload_torques(model: WmmModel, q, mass: float) -> np.ndarray:
-    """Joint torques (7,) Nm caused by a payload of ``mass`` kg at the model's payload point:
-    tau_g(q, mass) - tau_g(q, 0), i.e. J^T of the payload weight at that point."""
-    nonnegative("mass", mass)
-    return model.gravity_torques(q, mass) - model.gravity_torques(q, 0.0)
+    """Joint torques (7,) Nm that hold a payload of ``mass`` kg at the model's payload point:
+    J_p^T [0, 0, m g] with J_p the arm's linear Jacobian at that point (world frame).
+
+    Equals ``gravity_torques(q, mass) - gravity_torques(q, 0)`` up to the model's 1e-6 kg
+    placeholder mass of the empty payload body.
+    """
+    m_kg = nonnegative("mass", mass)
+    model._load(q)
+    mm, d = model.mj_model, model.mj_data
+    bid = mm.body("payload").id
+    jp = np.zeros((3, mm.nv))
+    mujoco.mj_jac(mm, d, jp, None, d.xipos[bid], bid)
+    return jp[2, model.arm_dof] * (m_kg * -float(mm.opt.gravity[2]))
 
 
 # -- null-space optimisation (eq 6) ------------------------------------------------------------
@@ -355,7 +376,6 @@ class OptimisationResult:
     rot_drift: np.ndarray
     converged: bool
     metric_mass: float
-    extras: dict = field(default_factory=dict)
 
     @property
     def q_final(self) -> np.ndarray:

@@ -1,13 +1,14 @@
 """The simulation loop: a controller at its own rate over the physics, the people in between,
 and a log of every signal.
 
-Rates (defaults): physics 1 kHz (the scene's step), people 250 Hz (their forces are held between
+Rates (defaults): physics 1 kHz (the scene's step), people 100 Hz (their forces are held between
 their steps), controller 100 Hz. The F/T sensor has its own rate and latency
 (:mod:`wmm_assist.sim.sensor`). The log has one row per controller tick.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -44,7 +45,7 @@ class Contact:
 @dataclass(frozen=True)
 class Rates:
     control_hz: float = 100.0
-    people_hz: float = 250.0
+    people_hz: float = 100.0
 
     def __post_init__(self):
         positive("control_hz", self.control_hz)
@@ -120,10 +121,10 @@ class Simulation:
             row = self._row(state, cmd, forces, plogs, controller)
             if builder is None:
                 builder = RecordingBuilder(list(row), capacity=n_ticks + 1)
-                keys = set(row)
-            elif row.keys() != keys:
-                row = {k: row.get(k, np.nan) for k in builder.names}
-            builder.append(row)
+                names = list(row)
+            elif list(row) != names:  # a person's log changed its keys: keep the first columns
+                row = {k: row.get(k, np.nan) for k in names}
+            builder.append(list(row.values()))
             if progress is not None and tick % 50 == 0:
                 progress(tick / n_ticks)
             if stop_when is not None and stop_when(state):
@@ -137,9 +138,12 @@ class Simulation:
 
     def _row(self, s: RobotState, cmd: Command, forces, plogs, controller) -> dict[str, float]:
         row: dict[str, float] = {"t": s.t}
+        # base velocity in the base frame, as in the recording schema (and a ROS Odometry twist)
+        c, sn = math.cos(s.q[2]), math.sin(s.q[2])
         row.update(
             base_x=s.q[0], base_y=s.q[1], base_yaw=s.q[2],
-            base_vx=s.q_dot[0], base_vy=s.q_dot[1], base_wz=s.q_dot[2],
+            base_vx=c * s.q_dot[0] + sn * s.q_dot[1], base_vy=-sn * s.q_dot[0] + c * s.q_dot[1],
+            base_wz=s.q_dot[2],
         )  # fmt: skip
         for i in range(7):
             row[f"joint_{i + 1}"] = s.q[3 + i]

@@ -6,7 +6,7 @@ so the reading is negated. It stays in the sensor frame (site ``ft_sensor``), li
 sensor's output; :mod:`wmm_assist.sim.robot_iface` rotates it and removes the tool's own weight.
 
 Defaults: noise sigma 0.2 N / 0.05 Nm (the third-party Axia80 simulation model named in
-``robot/spec.py``), rate 250 Hz (the people's rate: 2.5 samples per control tick), latency 2 ms (OURS, typical of Ethernet F/T sensors); ranges
+``robot/spec.py``), rate 100 Hz (one sample per control tick), latency 2 ms (OURS, typical of Ethernet F/T sensors); ranges
 +-500 N (x, y), +-900 N (z), +-20 Nm (ATI).
 """
 
@@ -25,7 +25,7 @@ from ..validation import finite_array, nonnegative, positive
 class SensorConfig:
     """Sampling and error model of the F/T sensor."""
 
-    rate_hz: float = 250.0
+    rate_hz: float = 100.0
     latency_s: float = 0.002
     force_noise_N: float = 0.2
     torque_noise_Nm: float = 0.05

@@ -34,7 +34,7 @@ from ..control.walker_vac import WalkerVac, WalkerVacParams
 from ..errors import ParameterError, RecordingError
 from ..io.recording import Recording
 from ..io.schema import validate_recording
-from ..learning.coop_dmp import CooperativeDmp, CoopDmpParams
+from ..learning.coop_dmp import CoopDmpParams, CooperativeDmp
 from ..learning.gait import GaitParams, learn_gait
 from ..learning.gait_model import GaitModel
 from ..robot.model import WmmModel
@@ -116,6 +116,7 @@ class WalkerController:
         self._dmp_anchor = True
         self._ramp_v0 = 0.0
         self._ramp_t = 0.0
+        self._seen_sample = False
         self._origin: tuple[float, float, float] | None = None
         self._last_mode = Mode.RUNNING
         self._last_delta2 = 0
@@ -150,9 +151,14 @@ class WalkerController:
         c, s = math.cos(yaw), math.sin(yaw)
         w = state.wrench_world
         if w is None or state.wrench is None:
+            if not self._seen_sample:
+                # the sensor has not delivered its first sample yet: stand still, no fault
+                self._sig["guard_mode"] = MODE_CODES[Mode.STOPPED]
+                return Command(wheel_rates=np.zeros(4), arm_rates=np.zeros(7))
             wrench = (math.nan,) * 4
             stamp = math.nan
         else:
+            self._seen_sample = True
             fwx, fwy = float(w[0]), float(w[1])
             # yaw torque about the handle-bar centre (the tool frame), not the sensor origin
             p_s = self.robot_model.fk(q, "ft_sensor")[0]
@@ -256,4 +262,18 @@ def learn_from_recordings(
     return learn_gait(recs, params)
 
 
-__all__ = ["MODES", "WalkerController", "default_vac_params", "learn_from_recordings"]
+def load_model(path: str | Path) -> GaitModel:
+    """Read a gait model written by :meth:`GaitModel.save` (``wmm-assist sim walker``)."""
+    return GaitModel.load(path)
+
+
+MODEL_CLASS = GaitModel
+
+__all__ = [
+    "MODEL_CLASS",
+    "MODES",
+    "load_model",
+    "WalkerController",
+    "default_vac_params",
+    "learn_from_recordings",
+]
