@@ -81,6 +81,44 @@ def test_dmp_learns_gait_and_reduces_force(dmp):
     sim = walker_dmp.simulate_model(model, walker_dmp.DmpConfig().quick(), out / "sim")
     assert sim.metrics["dmp_force_mean_N"] == pytest.approx(m["dmp_force_mean_N"], rel=1e-9)
     assert (out / "sim" / "metrics.json").exists()
+    # loop analysis: eq 17 near marginal, the velocity reading well damped (informational)
+    assert abs(m["loop_phase_margin_deg"]) < 15.0
+    assert m["loop_alt_phase_margin_deg"] > 45.0
+    assert m["loop_period_s"] == pytest.approx(2 * math.pi / m["loop_pole_imag"])
+    assert m["dmp_alt_distance_m"] == pytest.approx(1.2, abs=0.02)
+    assert m["dmp_alt_force_reduction"] == pytest.approx(
+        1 - m["dmp_alt_force_mean_N"] / m["vac_force_mean_N"]
+    )
+
+
+def test_loop_margins_analytic():
+    # L = 1 / (s (s + 1)): |L| = 1 at w^2 = (sqrt 5 - 1) / 2, PM = 90 - atan(w_c)
+    m = walker_dmp.loop_margins([1.0], [1.0, 1.0, 0.0])
+    wc = math.sqrt((math.sqrt(5.0) - 1.0) / 2.0)
+    assert m["crossover_radps"] == pytest.approx(wc, rel=1e-3)
+    assert m["phase_margin_deg"] == pytest.approx(90.0 - math.degrees(math.atan(wc)), abs=0.05)
+    assert m["gain_margin_db"] == math.inf
+    # closed loop s^2 + s + 1: poles -1/2 +- j sqrt(3)/2, damping ratio 1/2
+    assert m["pole_real"] == pytest.approx(-0.5)
+    assert m["pole_imag"] == pytest.approx(math.sqrt(3.0) / 2.0)
+    assert m["damping_ratio"] == pytest.approx(0.5)
+    # L = K / (s + 1)^3: phase -180 deg at w = sqrt 3, |L| = K / 8 there
+    m = walker_dmp.loop_margins([4.0], [1.0, 3.0, 3.0, 1.0])
+    assert m["phase_crossover_radps"] == pytest.approx(math.sqrt(3.0), rel=1e-3)
+    assert m["gain_margin_db"] == pytest.approx(20 * math.log10(2.0), abs=0.01)
+
+
+def test_force_oscillation_recovers_a_sine():
+    from wmm_assist.io.recording import Recording
+
+    t = np.arange(0.0, 30.0, 0.01)
+    fx = 5.0 + 12.0 * np.sin(2 * np.pi * t / 5.0) + 4.0 * np.sin(2 * np.pi * t / 2.25)
+    rec = Recording({"t": t, "ctrl_fx_base": fx})
+    osc = walker_dmp.force_oscillation(rec, 2.25)
+    assert osc["osc_period_s"] == pytest.approx(5.0, abs=0.05)
+    # the 2.25 s ripple is removed exactly; the 5 s sine is attenuated by sinc(2.25/5)
+    gain = abs(np.sinc(2.25 / 5.0))
+    assert osc["osc_amplitude_N"] == pytest.approx(12.0 * gain, rel=0.02)
 
 
 def test_emergency_stops_and_drift_small(emergency):
@@ -95,6 +133,23 @@ def test_emergency_stops_and_drift_small(emergency):
     assert np.nanmax(rec["ctrl_dmp_delta2"][t > m["trigger_time_s"]]) == 1.0
     assert 0.0 <= m["drift_after_release_m"] <= 0.25
     assert m["speed_at_end_mps"] < 0.01
+    # the emergency brake: standing still within the ramp time + one tick + the sensor latency
+    bound = m["speed_at_trigger_mps"] / m["emergency_decel_mps2"] + 0.01 + 0.002
+    assert m["brake_stop_bound_s"] == pytest.approx(bound)
+    assert m["reaction_time_s"] <= bound + 1e-9
+    # the barrier alone (the paper's Algorithm 2) is much slower; informational metric
+    assert m["reaction_time_barrier_only_s"] > m["reaction_time_s"]
+    assert math.isfinite(m["drift_after_release_anchor_m"])
+    assert abs(m["drift_after_release_anchor_m"]) < 0.25
+    for name, r in result.series.items():
+        dv = np.diff(r["ctrl_cmd_vx"])
+        assert np.all(np.isfinite(r["ctrl_cmd_vx"])), name
+        assert np.all(np.abs(r["ctrl_cmd_vx"]) <= 1.0), name
+        braking = (r["ctrl_brake"][1:] > 0.5) & (r["ctrl_brake"][:-1] > 0.5)
+        # while braking the command only falls, by at most the emergency deceleration
+        assert np.all(np.abs(dv[braking]) <= m["emergency_decel_mps2"] * 0.01 + 1e-9), name
+    assert np.nanmax(result.series["emergency"]["ctrl_brake"]) == 1.0
+    assert np.nanmax(result.series["emergency_barrier_only"]["ctrl_brake"]) == 0.0
 
 
 def test_configs_validate_and_round_trip():

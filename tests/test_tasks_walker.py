@@ -11,7 +11,7 @@ from wmm_assist.robot import presets
 from wmm_assist.robot.model import WmmModel
 from wmm_assist.sim.robot_iface import RobotState
 from wmm_assist.sim.sensor import WrenchSample
-from wmm_assist.tasks.walker import WalkerController, learn_from_recordings
+from wmm_assist.tasks.walker import WalkerController, WalkerDmpOptions, learn_from_recordings
 
 MODEL = WmmModel(end_effector="walker")
 
@@ -184,3 +184,90 @@ def test_dmp_mode_sensor_fault_wins(gait_model):
         out.append(ctrl.signals()["cmd_vx"])
     assert all(b <= a + 1e-12 for a, b in zip(out, out[1:], strict=False))  # ramps down
     assert out[-1] == 0.0
+
+
+def _walk_then_stumble(ctrl, n_walk=300, n_stumble=200):
+    run_const(ctrl, [0.0, 0.0, -10.0, 0, 0, 0], n=n_walk)
+    v0 = ctrl.signals()["cmd_vx"]
+    cmds, vx = [], []
+    for k in range(n_stumble):
+        c = ctrl.step(0.01, make_state(3.0 + 0.01 * k, [0.0, 0.0, -55.0, 0, 0, 0]))
+        cmds.append(c)
+        vx.append(ctrl.signals()["cmd_vx"])
+    return v0, cmds, np.array(vx)
+
+
+def test_emergency_brake_ramps_at_the_emergency_deceleration(gait_model):
+    opts = WalkerDmpOptions(emergency_decel=3.0)
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+    v0, cmds, vx = _walk_then_stumble(ctrl)
+    assert v0 > 0.1
+    dt = 0.01
+    n_ramp = math.ceil(v0 / (opts.emergency_decel * dt))
+    # the command is never above the brake ramp, and reaches zero when the ramp does
+    ramp = np.maximum(0.0, v0 - opts.emergency_decel * dt * np.arange(1, vx.size + 1))
+    assert np.all(np.abs(vx) <= ramp + 1e-12)
+    assert np.all(vx[n_ramp:] == 0.0)
+    assert np.all(np.abs(np.diff(np.concatenate(([v0], vx)))) <= opts.emergency_decel * dt + 1e-9)
+    assert all(c.emergency for c in cmds)  # protective stop requested while latched
+    for c in cmds:
+        assert np.all(np.isfinite(c.wheel_rates)) and np.all(c.arm_rates == 0.0)
+    assert ctrl.signals()["brake"] == 1.0 and ctrl.signals()["dmp_delta2"] == 1.0
+    # the DMP kept its own state: its barrier holds m < m_L
+    assert ctrl.dmp.m < ctrl.dmp.m_limit
+
+
+def test_barrier_only_is_slower_than_the_brake(gait_model):
+    opts = WalkerDmpOptions(emergency_brake=False)
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+    v0, cmds, vx = _walk_then_stumble(ctrl, n_stumble=60)
+    n_ramp = math.ceil(v0 / 0.03)
+    assert abs(vx[n_ramp]) > 0.01  # the barrier alone has not stopped the command yet
+    assert not any(c.emergency for c in cmds)
+    assert np.all(np.isfinite(vx)) and np.all(np.abs(vx) <= ctrl.limits.velocity_max[0])
+
+
+def test_brake_releases_with_the_dmp(gait_model):
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL)
+    _walk_then_stumble(ctrl, n_stumble=50)
+    # back to a normal load: the DMP clears once its own state is at rest; so does the brake
+    for k in range(600):
+        c = ctrl.step(0.01, make_state(3.5 + 0.01 * k, [0.0, 0.0, -10.0, 0, 0, 0]))
+        if ctrl.signals()["dmp_delta2"] == 0.0:
+            break
+    assert ctrl.signals()["dmp_delta2"] == 0.0
+    assert not c.emergency and ctrl.signals()["brake"] == 0.0
+    assert any(e[1] == "dmp:released" for e in ctrl.events)
+
+
+def test_anchor_on_release_stops_the_command(gait_model):
+    ends = {}
+    for anchor in (False, True):
+        opts = WalkerDmpOptions(anchor_on_release=anchor)
+        ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+        run_const(ctrl, [0.0, 0.0, -10.0, 0, 0, 0], n=300)
+        ctrl.step(0.01, make_state(3.0, [0.0, 0.0, 0.0, 0, 0, 0]))  # lets go: Delta1 = 0
+        sig = ctrl.signals()
+        assert sig["dmp_delta1"] == 0.0
+        ends[anchor] = (sig["cmd_vx"], sig["dmp_g"] - sig["dmp_m"])
+    assert ends[True] == (0.0, 0.0)  # re-anchored: g = m, n = 0
+    assert ends[False][0] > 0.05 and ends[False][1] > 0.0  # paper: closes g - m
+
+
+def test_velocity_path_adds_xdot_f(gait_model):
+    # constant push, no lean: the VAC's xdot_f goes straight into the command
+    opts = WalkerDmpOptions(xf_path="velocity")
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+    run_const(ctrl, [20.0, 0.0, -5.0, 0, 0, 0], n=50)
+    sig = ctrl.signals()
+    assert sig["vac_vx"] > 0.0
+    assert sig["cmd_vx"] == pytest.approx(sig["dmp_m_dot"] + sig["vac_vx"], abs=1e-12)
+
+
+def test_dmp_options_validate():
+    with pytest.raises(ParameterError, match="emergency_decel"):
+        WalkerDmpOptions(emergency_decel=0.0)
+    with pytest.raises(ParameterError, match="xf_path"):
+        WalkerDmpOptions(xf_path="spring")
+    with pytest.raises(ParameterError, match="anchor_on_release"):
+        WalkerDmpOptions(anchor_on_release=1)

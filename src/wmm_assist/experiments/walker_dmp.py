@@ -7,13 +7,24 @@ noise), automatic gait segmentation and the DMP fit -> :class:`GaitModel`.
 Personalisation: the proposed VAC alone against the cooperative DMP (on top of the same VAC),
 each run until the base has travelled ``distance`` (3.2 m). The user's effort is measured from
 the F/T sensor: traction force ``f_x`` (base frame), power ``p = f_x v_x``, work ``int p dt``.
+
+Loop analysis (:func:`loop_analysis`): the linearised loop user force -> VAC ``xdot_f`` ->
+attractor ``g`` (eq 17, an integrator) -> DMP spring -> walker -> user's arm spring-damper,
+``L(s) = ((k + c s) / Upsilon_0) / (s (tau_a s + 1)) * omega^2 / (s^2 + 2 zeta omega s + omega^2)``,
+its margins and dominant closed-loop pole, against the period of the force oscillation measured
+in the DMP run. With ``compare_velocity_path`` the opt-in ``xf_path="velocity"`` reading is run
+too (``dmp_alt_*`` metrics, informational; the headline numbers stay the paper's eq 17).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+import numpy as np
+from scipy import signal
 
 from ..control.walker_vac import WalkerVacParams
 from ..errors import ParameterError
@@ -23,7 +34,7 @@ from ..learning.gait import GaitParams
 from ..learning.gait_model import GaitModel
 from ..report import figures_walker as figs
 from ..sim.walker_user import WalkerUserParams
-from ..tasks.walker import learn_from_recordings
+from ..tasks.walker import WalkerDmpOptions, learn_from_recordings
 from ..validation import positive
 from .base import ExperimentResult, Headline, Progress, write_outputs
 from .walker_common import WalkerLab, arm_rates_max, effort, reduction, sub_progress
@@ -43,6 +54,8 @@ class DmpConfig:
         The proposed VAC (used alone, and as ``xdot_f`` under the DMP).
     dmp : CoopDmpParams
         Algorithm 2 thresholds and barrier (Table 1).
+    options : WalkerDmpOptions
+        Emergency brake and opt-in variants of the DMP walker (default: paper + brake).
     gait : GaitParams
         Algorithm 1 (DMP of Table 1, automatic segmentation).
     demo_duration : float
@@ -55,18 +68,22 @@ class DmpConfig:
         Upper bound of a personalisation run, s.
     seed : int
         Seed of the personalisation runs.
+    compare_velocity_path : bool
+        Also run the opt-in ``xf_path="velocity"`` reading (``dmp_alt_*`` metrics).
     """
 
     user: WalkerUserParams = field(default_factory=WalkerUserParams)
     learning_vac: WalkerVacParams = field(default_factory=WalkerVacParams.learning_phase)
     vac: WalkerVacParams = field(default_factory=WalkerVacParams.paper)
     dmp: CoopDmpParams = field(default_factory=CoopDmpParams)
+    options: WalkerDmpOptions = field(default_factory=WalkerDmpOptions)
     gait: GaitParams = field(default_factory=GaitParams)
     demo_duration: float = 15.0
     demo_seeds: tuple[int, ...] = (1, 2, 3)
     distance: float = 3.2
     max_duration: float = 60.0
     seed: int = 10
+    compare_velocity_path: bool = True
 
     def __post_init__(self):
         for name in ("demo_duration", "distance", "max_duration"):
@@ -120,21 +137,122 @@ def learn(config: DmpConfig, lab: WalkerLab, progress=None, lo: float = 0.0, hi:
 
 
 def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=None, lo=0.5):
-    """VAC alone and the cooperative DMP over the same distance; returns the two recordings."""
+    """VAC alone and the cooperative DMP over the same distance (and, with
+    ``compare_velocity_path``, the opt-in ``"velocity"`` reading as ``"dmp_alt"``); returns
+    the recordings by name."""
+    runs = [("vac", "vac", config.options), ("dmp", "dmp", config.options)]
+    if config.compare_velocity_path:
+        runs.append(("dmp_alt", "dmp", replace(config.options, xf_path="velocity")))
     recs = {}
-    for k, mode in enumerate(("vac", "dmp")):
+    n = len(runs)
+    for k, (name, mode, options) in enumerate(runs):
         ctrl = lab.controller(
             mode, vac_params=config.vac, model=model if mode == "dmp" else None,
-            dmp_params=config.dmp,
+            dmp_params=config.dmp, dmp_options=options,
         )  # fmt: skip
-        a = lo + (1.0 - lo) * 0.9 * k / 2
-        b = lo + (1.0 - lo) * 0.9 * (k + 1) / 2
-        recs[mode] = lab.run(
+        a = lo + (1.0 - lo) * 0.9 * k / n
+        b = lo + (1.0 - lo) * 0.9 * (k + 1) / n
+        recs[name] = lab.run(
             ctrl, config.user, duration=config.max_duration, seed=config.seed,
-            distance=config.distance, progress=sub_progress(progress, a, b, f"{mode} run"),
-            metadata={"experiment": "walker-dmp", "phase": "personalisation", "mode": mode},
+            distance=config.distance, progress=sub_progress(progress, a, b, f"{name} run"),
+            metadata={"experiment": "walker-dmp", "phase": "personalisation", "mode": name,
+                      "xf_path": options.xf_path},
         )  # fmt: skip
     return recs
+
+
+def loop_margins(num, den) -> dict[str, float]:
+    """Margins of an open loop ``L(s) = num(s) / den(s)`` (polynomial coefficients, highest
+    power first) under unit negative feedback.
+
+    Returns
+    -------
+    dict
+        ``crossover_radps`` (first ``|L| = 1``), ``phase_margin_deg``, ``phase_crossover_radps``
+        (first phase -180 deg; NaN if never), ``gain_margin_db`` (inf if no phase crossover),
+        ``pole_real``, ``pole_imag`` (dominant closed-loop pole: largest real part, imag >= 0),
+        ``period_s`` (``2 pi / pole_imag``), ``damping_ratio`` (``-Re / |p|``).
+    """
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    den = np.atleast_1d(np.asarray(den, dtype=float))
+    w = np.logspace(-3, 3, 60001)
+    _, h = signal.freqs(num, den, w)
+    mag = np.abs(h)
+    phase = np.degrees(np.unwrap(np.angle(h)))
+    out: dict[str, float] = {}
+    i = np.flatnonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))
+    if i.size:
+        j = int(i[0])
+        out["crossover_radps"] = float(w[j])
+        out["phase_margin_deg"] = float(180.0 + phase[j])
+    else:
+        out["crossover_radps"] = out["phase_margin_deg"] = math.nan
+    i = np.flatnonzero((phase[:-1] > -180.0) & (phase[1:] <= -180.0))
+    if i.size:
+        j = int(i[0])
+        out["phase_crossover_radps"] = float(w[j])
+        out["gain_margin_db"] = float(-20.0 * np.log10(mag[j]))
+    else:
+        out["phase_crossover_radps"] = math.nan
+        out["gain_margin_db"] = math.inf
+    poles = np.roots(np.polyadd(den, num))
+    p = poles[np.argmax(poles.real + 1e-9 * poles.imag)]
+    out["pole_real"] = float(p.real)
+    out["pole_imag"] = float(abs(p.imag))
+    out["period_s"] = 2.0 * math.pi / abs(p.imag) if abs(p.imag) > 1e-12 else math.inf
+    out["damping_ratio"] = float(-p.real / abs(p)) if abs(p) > 0.0 else math.nan
+    return out
+
+
+def loop_analysis(config: DmpConfig, model: GaitModel) -> dict[str, float]:
+    """Linearised personalisation loop (module docstring) for the two readings of ``xdot_f``.
+
+    Small-signal VAC gain at zero force: ``1 / Upsilon_0`` with lag ``tau_a = Lambda_0 /
+    Upsilon_0``; user arm ``k + c s``; DMP ``g -> m``: ``omega^2 / (s^2 + (alpha_n / tau) s +
+    omega^2)``, ``omega^2 = alpha_n beta_n / tau^2``. ``"attractor"`` (eq 17) adds the
+    integrator of ``g``; ``"velocity"`` adds ``xdot_f`` to the command (no DMP filter).
+    Keys ``loop_*`` (eq 17) and ``loop_alt_*`` (velocity reading), see :func:`loop_margins`.
+    """
+    k, c = config.user.arm_stiffness, config.user.arm_damping
+    ax = config.vac.x
+    ups, tau_a = ax.damping0, ax.inertia0 / ax.damping0
+    dp = model.params
+    w2 = dp.alpha_n * dp.beta_n / dp.tau**2
+    dmp_den = [1.0, dp.alpha_n / dp.tau, w2]
+    user_vac = np.array([c, k]) / ups
+    vac_den = np.polymul([1.0, 0.0], [tau_a, 1.0])  # s (tau_a s + 1)
+    m: dict[str, float] = {
+        "loop_user_vac_gain_per_s": k / ups,
+        "loop_vac_lag_s": tau_a,
+        "loop_dmp_omega_radps": math.sqrt(w2),
+    }
+    eq17 = loop_margins(np.polymul(user_vac, [w2]), np.polymul(vac_den, dmp_den))
+    alt = loop_margins(user_vac, vac_den)
+    for prefix, res in (("loop_", eq17), ("loop_alt_", alt)):
+        for key, val in res.items():
+            m[prefix + key] = val
+    return m
+
+
+def force_oscillation(rec, period: float) -> dict[str, float]:
+    """Slow oscillation of the user's push in a run: ``f_x`` (sensor, base frame) averaged
+    over one gait ``period`` (s; removes the gait ripple), minus its mean. Returns its
+    ``osc_period_s`` (first full cycle: between the first and the third zero crossing; NaN if
+    fewer) and ``osc_amplitude_N`` (half the peak-to-peak)."""
+    t = rec["t"]
+    fx = rec["ctrl_fx_base"]
+    ok = np.isfinite(fx)
+    t, fx = t[ok], fx[ok]
+    dt = float(np.median(np.diff(t))) if t.size > 1 else math.nan
+    n = int(round(period / dt)) if math.isfinite(dt) and dt > 0 else 0
+    if n < 1 or fx.size <= n + 2:
+        return {"osc_period_s": math.nan, "osc_amplitude_N": math.nan}
+    sm = np.convolve(fx, np.ones(n) / n, mode="valid")
+    ts = t[n // 2 : n // 2 + sm.size]
+    x = sm - sm.mean()
+    zc = ts[np.flatnonzero(np.sign(x[:-1]) * np.sign(x[1:]) < 0)]
+    per = float(zc[2] - zc[0]) if zc.size >= 3 else math.nan
+    return {"osc_period_s": per, "osc_amplitude_N": float(0.5 * (x.max() - x.min()))}
 
 
 def effort_metrics(vac, dmp) -> dict[str, float]:
@@ -164,6 +282,98 @@ def effort_metrics(vac, dmp) -> dict[str, float]:
     return m
 
 
+def alt_metrics(vac, alt) -> dict[str, float]:
+    """``dmp_alt_*``: the opt-in ``"velocity"`` reading against the same VAC run."""
+    e = effort(alt)
+    ev = effort(vac)
+    m = {
+        "dmp_alt_force_mean_N": e["force_mean"],
+        "dmp_alt_force_signed_mean_N": e["force_signed_mean"],
+        "dmp_alt_force_peak_N": e["force_peak"],
+        "dmp_alt_force_min_N": e["force_min"],
+        "dmp_alt_power_peak_W": e["power_peak"],
+        "dmp_alt_work_J": e["work"],
+        "dmp_alt_distance_m": e["distance"],
+        "dmp_alt_speed_mps": e["speed_mean"],
+    }
+    m["dmp_alt_force_reduction"] = reduction(ev["force_mean"], e["force_mean"])
+    m["dmp_alt_power_peak_reduction"] = reduction(ev["power_peak"], e["power_peak"])
+    m["dmp_alt_work_reduction"] = reduction(ev["work"], e["work"])
+    m["dmp_alt_arm_rate_max_radps"] = arm_rates_max(alt)
+    return m
+
+
+def after_start_metrics(recs, t_from: float) -> dict[str, float]:
+    """Peak power after the start-up (rows with ``t >= t_from`` s) per run and its reductions
+    against the VAC (informational: in the DMP runs the overall peak is the start-up, when the
+    DMP accelerates from rest and the user's arm spring is compressed)."""
+    m = {"after_start_from_s": float(t_from)}
+    peaks = {k: effort(r, t_from)["power_peak"] for k, r in recs.items()}
+    for k, v in peaks.items():
+        m[f"{k}_power_peak_after_start_W"] = v
+    for k in peaks:
+        if k != "vac":
+            m[f"{k}_power_peak_after_start_reduction"] = reduction(peaks["vac"], peaks[k])
+    return m
+
+
+def _loop_metrics(config: DmpConfig, model: GaitModel, recs) -> dict[str, float]:
+    m = loop_analysis(config, model)
+    m.update(after_start_metrics(recs, 2.0 * model.t_demo))
+    osc = force_oscillation(recs["dmp"], model.t_demo)
+    m["dmp_force_osc_period_s"] = osc["osc_period_s"]
+    m["dmp_force_osc_amplitude_N"] = osc["osc_amplitude_N"]
+    if "dmp_alt" in recs:
+        m.update(alt_metrics(recs["vac"], recs["dmp_alt"]))
+        osc = force_oscillation(recs["dmp_alt"], model.t_demo)
+        m["dmp_alt_force_osc_amplitude_N"] = osc["osc_amplitude_N"]
+    return m
+
+
+def _loop_notes(m: dict[str, float]) -> list[str]:
+    notes = [
+        "loop analysis (linearised, zero-force VAC gain 1/Upsilon_0): L(s) = ((k + c s)/Upsilon_0)"
+        " omega^2 / (s (tau_a s + 1) (s^2 + 2 omega s + omega^2)) with k/Upsilon_0 = "
+        f"{m['loop_user_vac_gain_per_s']:.2f} /s, tau_a = {m['loop_vac_lag_s']:.2f} s, omega = "
+        f"{m['loop_dmp_omega_radps']:.2f} rad/s: crossover {m['loop_crossover_radps']:.2f} "
+        f"rad/s, phase margin {m['loop_phase_margin_deg']:.1f} deg, gain margin "
+        f"{m['loop_gain_margin_db']:.2f} dB; dominant closed-loop pole "
+        f"{m['loop_pole_real']:+.3f} +- {m['loop_pole_imag']:.3f}j (period "
+        f"{m['loop_period_s']:.2f} s, damping ratio {m['loop_damping_ratio']:.3f}). Measured in "
+        f"the DMP run: gait-averaged force oscillation, first cycle {m['dmp_force_osc_period_s']:.2f}"
+        f" s, amplitude {m['dmp_force_osc_amplitude_N']:.1f} N; the loop is close to marginal, so"
+        " the user's force swings and the peak power hardly falls (user model and Table 1 gains"
+        " are fixed, not tuned)",
+    ]
+    if "dmp_alt_force_mean_N" in m:
+        notes.append(
+            "opt-in reading xf_path='velocity' (Fig 8: the walker follows two trajectories, "
+            "generated by m_dot_ave and xdot_f; the DMP spring tracks only int m_dot_ave, xdot_f "
+            "is added to the command): loop phase margin "
+            f"{m['loop_alt_phase_margin_deg']:.1f} deg; |f_x| {m['dmp_alt_force_mean_N']:.2f} N "
+            f"(reduction {m['dmp_alt_force_reduction']:.3f}), peak power reduction "
+            f"{m['dmp_alt_power_peak_reduction']:.3f}, work reduction "
+            f"{m['dmp_alt_work_reduction']:.3f} (informational; headline numbers are eq 17's)"
+        )
+    if "dmp_power_peak_after_start_W" in m:
+        txt = (
+            "peak power after the start-up (t >= 2 T_demo = "
+            f"{m['after_start_from_s']:.2f} s): VAC {m['vac_power_peak_after_start_W']:.2f} W, "
+            f"DMP {m['dmp_power_peak_after_start_W']:.2f} W (reduction "
+            f"{m['dmp_power_peak_after_start_reduction']:.3f})"
+        )
+        if "dmp_alt_power_peak_after_start_W" in m:
+            txt += (
+                f", velocity reading {m['dmp_alt_power_peak_after_start_W']:.2f} W (reduction "
+                f"{m['dmp_alt_power_peak_after_start_reduction']:.3f})"
+            )
+        notes.append(
+            txt + "; in the DMP runs the overall peak is the start-up, when the DMP accelerates "
+            "from rest behind the user (informational)"
+        )
+    return notes
+
+
 def _effort_notes(m: dict[str, float]) -> list[str]:
     notes = [
         "traction force = mean |f_x| (base frame, F/T sensor) so that being pulled by the walker "
@@ -174,10 +384,11 @@ def _effort_notes(m: dict[str, float]) -> list[str]:
         notes.append(
             f"under the cooperative DMP the force swings between {m['dmp_force_min_N']:.1f} and "
             f"{m['dmp_force_peak_N']:.1f} N: the loop user force -> VAC xdot_f -> integrated "
-            "attractor g (eq 17) -> DMP (alpha_n = 4, beta_n = 1) -> walker -> user's arm spring "
-            "(k = 300 N/m) has too little phase margin and settles into a slow oscillation "
-            "(period of several seconds) around the user; the signed force and the work fall a lot, "
-            "the force magnitude and the peak power much less"
+            "attractor g (eq 17) -> DMP (alpha_n = 4, beta_n = 1) -> walker -> user's arm "
+            "spring-damper (300 N/m, 30 N s/m) is close to marginal (loop analysis below) and "
+            "swings in a slow, weakly damped oscillation (period ~5 s) around the user; the "
+            "signed force and the work fall a lot, the force magnitude and the peak power much "
+            "less"
         )
     for key, paper in (("force_reduction", 0.575), ("power_peak_reduction", 0.54),
                        ("work_reduction", 0.65)):  # fmt: skip
@@ -208,6 +419,7 @@ def run(
     model.save(out_dir / "gait_model.npz")
     recs = personalise(config, model, lab, progress, 0.45)
     metrics = effort_metrics(recs["vac"], recs["dmp"])
+    metrics.update(_loop_metrics(config, model, recs))
     metrics["gait_period_s"] = model.t_demo
     metrics["gait_speed_mps"] = model.m_dot_ave
     metrics["gait_count"] = int(model.periods.size)
@@ -217,7 +429,7 @@ def run(
     metrics["arm_rate_max_radps"] = max(
         metrics["arm_rate_max_radps"], *(arm_rates_max(d) for d in demos)
     )
-    notes = _effort_notes(metrics)
+    notes = _effort_notes(metrics) + _loop_notes(metrics)
     for key in ("gait_period_error", "gait_speed_error"):
         if abs(metrics[key]) > 0.03:
             notes.append(f"{key} = {metrics[key]:+.3f}: outside the 3 % goal")
@@ -230,7 +442,7 @@ def run(
     ]
     notes.append(f"wall time {time.perf_counter() - wall:.1f} s")
     series = {f"demo_{i + 1}": d for i, d in enumerate(demos)}
-    series.update({"personalise_vac": recs["vac"], "personalise_dmp": recs["dmp"]})
+    series.update({f"personalise_{k}": r for k, r in recs.items()})
     result = ExperimentResult(
         name="walker-dmp", metrics=metrics, series=series, figures=figures, notes=notes,
         config={**to_mapping(config), "quick": quick},
@@ -256,9 +468,10 @@ def simulate_model(
     lab = WalkerLab()
     recs = personalise(config, model, lab, progress, 0.0)
     metrics = effort_metrics(recs["vac"], recs["dmp"])
+    metrics.update(_loop_metrics(config, model, recs))
     metrics["gait_period_s"] = model.t_demo
     metrics["gait_speed_mps"] = model.m_dot_ave
-    notes = _effort_notes(metrics)
+    notes = _effort_notes(metrics) + _loop_notes(metrics)
     figures = [
         figs.fig8_attractors(recs["dmp"], model, out_dir / "fig8_attractors.png"),
         figs.fig10_compare(recs["vac"], recs["dmp"], out_dir / "fig10_compare.png"),
@@ -266,7 +479,7 @@ def simulate_model(
     notes.append(f"wall time {time.perf_counter() - wall:.1f} s")
     result = ExperimentResult(
         name="sim-walker", metrics=metrics,
-        series={"personalise_vac": recs["vac"], "personalise_dmp": recs["dmp"]},
+        series={f"personalise_{k}": r for k, r in recs.items()},
         figures=figures, notes=notes, config=to_mapping(config),
     )  # fmt: skip
     write_outputs(result, out_dir)

@@ -8,6 +8,11 @@ lets go of the handles (``release``). Measured from the F/T sensor and the base:
   first tick with base speed < 0.01 m/s;
 - ``distance_after_trigger_m``: distance travelled over that interval;
 - ``drift_after_release_m``: distance travelled after the user lets go.
+
+The scenario runs with the default controller (cooperative DMP + emergency brake, the headline
+numbers) and, for information, twice more: with the brake off (the paper's barrier alone,
+``reaction_time_barrier_only_s``, ``distance_after_trigger_barrier_only_m``) and with the opt-in
+re-anchoring on contact loss (``drift_after_release_anchor_m``).
 """
 
 from __future__ import annotations
@@ -42,6 +47,12 @@ class EmergencyConfig:
     go_time, release_time, duration : float
         The user walks on at ``go_time``, lets go at ``release_time``; run length (s).
     seed : int
+    compare_variants : bool
+        Also run the barrier-only and re-anchoring variants (informational metrics).
+    release_sweep : tuple of float
+        Extra release times (s, each after ``go_time``): the scenario is rerun letting go at
+        each, with the paper's reading and with re-anchoring, for the spread of the drift
+        (``drift_sweep_*`` metrics, informational); ``()`` skips it.
     """
 
     setup: DmpConfig = field(default_factory=DmpConfig)
@@ -52,6 +63,8 @@ class EmergencyConfig:
     release_time: float = 18.0
     duration: float = 24.0
     seed: int = 5
+    compare_variants: bool = True
+    release_sweep: tuple[float, ...] = (16.0, 17.0, 18.0, 19.0, 20.0)
 
     def __post_init__(self):
         for name in ("stumble_time", "stumble_force", "stumble_duration", "go_time",
@@ -65,12 +78,18 @@ class EmergencyConfig:
             raise ParameterError("duration", self.duration, ">= release_time + 2 s")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", self.seed, "an integer >= 0")
+        sweep = tuple(float(r) for r in self.release_sweep)
+        if any(not (r > self.go_time and r < 1e4) for r in sweep):
+            raise ParameterError(
+                "release_sweep", self.release_sweep, f"times > go_time={self.go_time} s"
+            )
+        object.__setattr__(self, "release_sweep", sweep)
 
     def quick(self) -> EmergencyConfig:
         """Short horizons for tests."""
         return replace(
             self, setup=self.setup.quick(), stumble_time=4.0, go_time=6.0, release_time=9.0,
-            duration=12.0,
+            duration=12.0, release_sweep=(8.0,),
         )  # fmt: skip
 
 
@@ -116,7 +135,11 @@ def emergency_metrics(rec, config: EmergencyConfig, f_z_lim: float, accel_limit:
             m[k] = math.nan
     k = int(np.searchsorted(t, config.release_time))
     m["release_time_s"] = float(t[min(k, t.size - 1)])
-    m["drift_after_release_m"] = float(x[-1] - x[min(k, t.size - 1)])
+    kk = min(k, t.size - 1)
+    m["drift_after_release_m"] = float(x[-1] - x[kk])
+    m["speed_at_release_mps"] = float(speed[kk])
+    gm = rec["ctrl_dmp_g"][kk] - rec["ctrl_dmp_m"][kk] if "ctrl_dmp_g" in rec else math.nan
+    m["tracking_error_at_release_m"] = float(gm)
     m["speed_at_end_mps"] = float(speed[-1])
     m["standstill_after_release_s"] = first_time(t, speed < STILL_SPEED, config.release_time)
     m["distance_m"] = float(x[-1] - x[0])
@@ -146,22 +169,52 @@ def run(
         (config.go_time, "go"),
         (config.release_time, "release"),
     ]  # fmt: skip
-    ctrl = lab.controller("dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp)
-    rec = lab.run(
-        ctrl, setup.user, tl, duration=config.duration, seed=config.seed,
-        progress=sub_progress(progress, 0.5, 0.95, "stumble and release"),
-        metadata={"experiment": "walker-emergency"},
-    )  # fmt: skip
+    opts = setup.options
+    variants = [("default", opts)]
+    if config.compare_variants:
+        variants += [
+            ("barrier_only", replace(opts, emergency_brake=False)),
+            ("anchor", replace(opts, anchor_on_release=True)),
+        ]
     accel = _base_accel_limit(lab.robot)
-    metrics = emergency_metrics(rec, config, setup.dmp.f_z_lim, accel)
+    runs = {}
+    for k, (name, options) in enumerate(variants):
+        ctrl = lab.controller(
+            "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=options
+        )
+        lo = 0.5 + 0.45 * k / len(variants)
+        hi = 0.5 + 0.45 * (k + 1) / len(variants)
+        rec_k = lab.run(
+            ctrl, setup.user, tl, duration=config.duration, seed=config.seed,
+            progress=sub_progress(progress, lo, hi, f"stumble and release ({name})"),
+            metadata={"experiment": "walker-emergency", "variant": name},
+        )  # fmt: skip
+        runs[name] = (rec_k, emergency_metrics(rec_k, config, setup.dmp.f_z_lim, accel))
+    rec, metrics = runs["default"]
+    metrics["emergency_decel_mps2"] = opts.emergency_decel if opts.emergency_brake else math.nan
+    metrics["brake_stop_bound_s"] = _brake_bound(metrics, opts, lab.robot)
+    if "barrier_only" in runs:
+        b = runs["barrier_only"][1]
+        metrics["reaction_time_barrier_only_s"] = b["reaction_time_s"]
+        metrics["distance_after_trigger_barrier_only_m"] = b["distance_after_trigger_m"]
+        metrics["drift_after_release_barrier_only_m"] = b["drift_after_release_m"]
+    if "anchor" in runs:
+        a = runs["anchor"][1]
+        metrics["drift_after_release_anchor_m"] = a["drift_after_release_m"]
+        metrics["reaction_time_anchor_s"] = a["reaction_time_s"]
+    if config.release_sweep:
+        metrics.update(_release_sweep(config, lab, model, accel))
     notes = _notes(metrics, accel)
     fig = figs.fig11_emergency(
         rec, out_dir / "fig11_emergency.png", metrics["trigger_time_s"],
         metrics.get("stopped_time_s", math.nan), config.release_time,
+        barrier_only=runs["barrier_only"][0] if "barrier_only" in runs else None,
     )  # fmt: skip
     notes.append(f"wall time {time.perf_counter() - wall:.1f} s")
+    series = {"emergency": rec}
+    series.update({f"emergency_{k}": r for k, (r, _) in runs.items() if k != "default"})
     result = ExperimentResult(
-        name="walker-emergency", metrics=metrics, series={"emergency": rec}, figures=[fig],
+        name="walker-emergency", metrics=metrics, series=series, figures=[fig],
         notes=notes, config={**to_mapping(config), "quick": quick},
     )  # fmt: skip
     write_outputs(result, out_dir)
@@ -176,9 +229,85 @@ def _base_accel_limit(robot: SimRobot) -> float:
     return float(base.wheel_accel_limit * base.wheel_radius)
 
 
+def _release_sweep(config: EmergencyConfig, lab, model, accel: float) -> dict[str, float]:
+    """Drift after release for each time of ``config.release_sweep``, paper and re-anchoring."""
+    setup = config.setup
+    tail = config.duration - config.release_time
+    drifts: dict[str, list[float]] = {"paper": [], "anchor": []}
+    for r in config.release_sweep:
+        cfg = replace(config, release_time=r, duration=r + tail, release_sweep=())
+        tl = [
+            (cfg.stumble_time, "stumble",
+             {"force": cfg.stumble_force, "duration": cfg.stumble_duration}),
+            (cfg.go_time, "go"),
+            (cfg.release_time, "release"),
+        ]  # fmt: skip
+        for name, anchor in (("paper", False), ("anchor", True)):
+            opts = replace(setup.options, anchor_on_release=anchor)
+            ctrl = lab.controller(
+                "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=opts
+            )
+            rec = lab.run(ctrl, setup.user, tl, duration=cfg.duration, seed=cfg.seed)
+            m = emergency_metrics(rec, cfg, setup.dmp.f_z_lim, accel)
+            drifts[name].append(m["drift_after_release_m"])
+    out: dict[str, float] = {"drift_sweep_count": float(len(config.release_sweep))}
+    for name, vals in drifts.items():
+        a = np.asarray(vals)
+        key = "drift_sweep" if name == "paper" else "drift_sweep_anchor"
+        out[f"{key}_min_m"] = float(a.min())
+        out[f"{key}_mean_m"] = float(a.mean())
+        out[f"{key}_max_m"] = float(a.max())
+    return out
+
+
+def _brake_bound(m: dict, options, robot: SimRobot) -> float:
+    """Upper bound of the braked reaction time (s): the brake ramp from the speed at the
+    trigger, one control tick (0.01 s) and the sensor latency."""
+    if not options.emergency_brake:
+        return math.nan
+    radius = robot.scene.config.spec.base.wheel_radius
+    decel = min(options.emergency_decel, robot.emergency_accel_limit * radius)
+    cfg = robot.sensor.config
+    return m.get("speed_at_trigger_mps", math.nan) / decel + 0.01 + cfg.latency_s
+
+
 def _notes(m: dict, accel: float) -> list[str]:
     notes = []
     r = m.get("reaction_time_s", math.nan)
+    if math.isfinite(m.get("emergency_decel_mps2", math.nan)):
+        notes.append(
+            f"emergency brake: when Delta2 rises the forward command ramps to zero at "
+            f"{m['emergency_decel_mps2']:.1f} m/s^2 (the base's protective-stop deceleration; "
+            f"normal limit {accel:.1f} m/s^2), the smaller in magnitude of the DMP's command and "
+            f"the ramp; reaction {r:.3f} s, {m.get('distance_after_trigger_m', math.nan):.3f} m "
+            f"after the trigger"
+        )
+    if "reaction_time_barrier_only_s" in m:
+        notes.append(
+            "barrier alone (brake off, Algorithm 2 as printed): reaction "
+            f"{m['reaction_time_barrier_only_s']:.3f} s, "
+            f"{m['distance_after_trigger_barrier_only_m']:.3f} m after the trigger: m_L = g + "
+            "delta_g lies ahead of the walker by the tracking error and the DMP (omega = 2 "
+            "rad/s) approaches it asymptotically (informational)"
+        )
+    if "drift_after_release_anchor_m" in m:
+        notes.append(
+            f"drift after release {m['drift_after_release_m']:.3f} m (paper reading: Delta1 = 0 "
+            "freezes g and the walker closes the tracking error g - m; the paper reports ~0.10 m "
+            "for the same reason); opt-in re-anchoring g = m, n = 0 on contact loss: "
+            f"{m['drift_after_release_anchor_m']:.3f} m (informational). The paper-reading drift "
+            f"follows the tracking error g - m at the release ({m['tracking_error_at_release_m']:.3f}"
+            f" m, speed {m['speed_at_release_mps']:.3f} m/s), which swings with the slow loop "
+            "oscillation of the personalisation phase (walker-dmp notes), so it depends on when "
+            "the user lets go"
+        )
+    if "drift_sweep_mean_m" in m:
+        notes.append(
+            f"drift after release over {int(m['drift_sweep_count'])} release times: paper "
+            f"reading {m['drift_sweep_min_m']:.3f} .. {m['drift_sweep_max_m']:.3f} m (mean "
+            f"{m['drift_sweep_mean_m']:.3f}); re-anchoring {m['drift_sweep_anchor_min_m']:.3f} "
+            f".. {m['drift_sweep_anchor_max_m']:.3f} m (mean {m['drift_sweep_anchor_mean_m']:.3f})"
+        )
     if not (math.isfinite(r) and r <= 0.15):
         notes.append(
             f"reaction time {r:.3f} s misses the 0.15 s goal. The DMP latches the emergency "

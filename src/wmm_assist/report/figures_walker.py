@@ -179,9 +179,15 @@ def fig10_compare(vac: Recording, dmp: Recording, path: Path) -> Path:
 
 
 def fig11_emergency(
-    rec: Recording, path: Path, trigger: float, stopped: float, release: float | None = None
+    rec: Recording,
+    path: Path,
+    trigger: float,
+    stopped: float,
+    release: float | None = None,
+    barrier_only: Recording | None = None,
 ) -> Path:
-    """Fig 11: position, forces, switches and speed around a stumble and a release."""
+    """Fig 11: position, forces, switches and speed around a stumble and a release; with
+    ``barrier_only`` (the same scenario without the emergency brake) its speed is overlaid."""
     t = rec["t"]
     fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
     axes[0].plot(t, rec["base_x"] - rec["base_x"][0], "k", label="walker position")
@@ -193,6 +199,11 @@ def fig11_emergency(
     axes[2].step(t, rec["ctrl_dmp_delta2"], where="post", label=r"$\Delta_2$ (emergency)")
     axes[2].set_ylabel("switch")
     axes[3].plot(t, np.hypot(rec["base_vx"], rec["base_vy"]), label="base speed")
+    if barrier_only is not None:
+        axes[3].plot(
+            barrier_only["t"], np.hypot(barrier_only["base_vx"], barrier_only["base_vy"]),
+            "--", lw=1, label="base speed, barrier only (no brake)",
+        )  # fmt: skip
     axes[3].set_ylabel("speed (m/s)")
     axes[3].set_xlabel("time (s)")
     for ax in axes:

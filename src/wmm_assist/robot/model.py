@@ -46,7 +46,7 @@ class WmmModel:
         self._M = np.zeros((self.mj_model.nv, N_V))
         self._M[3:, 4:] = np.eye(7)
         F = self.base.F
-        self._F0, self._F1 = F[0].copy(), F[1].copy()
+        self._r4 = self.base.base.wheel_radius / 4.0
         self._M[2, :4] = F[2]
         self.arm_dof = np.array(
             [self.mj_model.joint(n).dofadr[0] for n in ARM_JOINT_NAMES], dtype=int
@@ -106,11 +106,13 @@ class WmmModel:
             sid = self._frame_id(frame)
         yaw = self._load(q)
         mujoco.mj_jacSite(self.mj_model, self.mj_data, self._jacp, self._jacr, sid)
+        # G(yaw) = R(yaw) F fills the top-left block of M. With F's rows r/4 [1, 1, 1, 1] and
+        # r/4 [-1, 1, 1, -1], R F's first two rows are [a, b, b, a] and [-b, a, a, -b].
         c, s = math.cos(yaw), math.sin(yaw)
-        M = self._M  # G(yaw) = R(yaw) F in its top-left block
-        M[0, :4] = c * self._F0 - s * self._F1
-        M[1, :4] = s * self._F0 + c * self._F1
-        return self._jac @ M
+        a = self._r4 * (c + s)
+        b = self._r4 * (c - s)
+        self._M[:2, :4] = ((a, b, b, a), (-b, a, a, -b))
+        return self._jac @ self._M
 
     def arm_jacobian(self, q, frame: str = "tool") -> np.ndarray:
         """J_m, shape (6, 7): the arm's part of the Jacobian, world frame."""

@@ -8,6 +8,13 @@ Limits applied to every command (whatever the controller asked): wheel-rate limi
 wheel-acceleration limit (scaled uniformly so the base twist keeps its direction), arm joint
 velocity limits (scaled uniformly), joint position limits (the joint reference stops at them).
 A command with NaN or inf is refused (:class:`ParameterError`) and nothing moves.
+
+Emergency deceleration: a command with ``emergency=True`` asks for the base's protective stop.
+:class:`SimRobot` then raises the wheel-acceleration limit to ``emergency_accel_limit``
+(default :data:`EMERGENCY_DECEL` = 3 m/s^2 straight-line, a typical braking deceleration of a
+mecanum base on indoor floors, against the normal 1 m/s^2 comfort limit) for that command, but
+only while the command slows the wheels down (``|w_cmd| <= |w_now|``, max norm); a command that
+speeds them up keeps the normal limit. A real driver maps the flag to the base's protective stop.
 """
 
 from __future__ import annotations
@@ -21,19 +28,26 @@ import numpy as np
 
 from ..robot.mecanum import MecanumKinematics
 from ..robot.spec import ARM_VELOCITY_LIMITS
-from ..validation import finite_array
+from ..validation import finite_array, positive
 from .scene import Scene
 from .sensor import SimulatedFTSensor, WrenchSample
 
 GRAVITY = 9.81
+#: Emergency (protective-stop) deceleration of the base, straight line (m/s^2), OURS.
+EMERGENCY_DECEL = 3.0
 
 
 @dataclass
 class Command:
-    """Wheel rates (4,) FL, FR, RL, RR in rad/s and arm joint rates (7,) in rad/s."""
+    """Wheel rates (4,) FL, FR, RL, RR in rad/s and arm joint rates (7,) in rad/s.
+
+    ``emergency=True`` asks the base for its emergency deceleration while it slows down (module
+    docstring); the default keeps the normal acceleration limit.
+    """
 
     wheel_rates: np.ndarray = field(default_factory=lambda: np.zeros(4))
     arm_rates: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    emergency: bool = False
 
     @classmethod
     def stop(cls) -> Command:
@@ -90,9 +104,24 @@ class ServoConfig:
 
 
 class SimRobot:
-    """The WMM in the MuJoCo scene, driven by wheel and joint rates."""
+    """The WMM in the MuJoCo scene, driven by wheel and joint rates.
 
-    def __init__(self, scene: Scene, sensor: SimulatedFTSensor | None = None):
+    Parameters
+    ----------
+    scene : Scene
+    sensor : SimulatedFTSensor, optional
+    emergency_decel : float
+        Straight-line deceleration (m/s^2, > 0) a command with ``emergency=True`` may use;
+        ``emergency_accel_limit = max(emergency_decel / wheel_radius, wheel_accel_limit)``
+        (rad/s^2), never below the normal limit.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        sensor: SimulatedFTSensor | None = None,
+        emergency_decel: float = EMERGENCY_DECEL,
+    ):
         self.scene = scene
         self.model, self.data = scene.model, scene.data
         self.sensor = sensor or SimulatedFTSensor(hardware=scene.config.spec.sensor)
@@ -100,6 +129,10 @@ class SimRobot:
         self.servo = ServoConfig()
         self.wheel_speed_limit = scene.config.spec.base.wheel_speed_limit
         self.wheel_accel_limit = scene.config.spec.base.wheel_accel_limit
+        radius = scene.config.spec.base.wheel_radius
+        self.emergency_accel_limit = max(
+            positive("emergency_decel", emergency_decel) / radius, self.wheel_accel_limit
+        )
         self.arm_speed_limits = np.asarray(ARM_VELOCITY_LIMITS)
         m = self.model
         self._qlo = np.full(7, -np.inf)
@@ -126,6 +159,7 @@ class SimRobot:
         self._integral = np.zeros(7)
         self._wheel_cmd = np.zeros(4)
         self._wheel_now = np.zeros(4)
+        self._emergency = False
         self._arm_cmd = np.zeros(7)
         d.ctrl[:3] = 0.0
         mujoco.mj_forward(self.model, d)
@@ -155,6 +189,7 @@ class SimRobot:
             a = a / ratio
         self._wheel_cmd = w
         self._arm_cmd = a
+        self._emergency = bool(command.emergency)
 
     def advance(self, dt: float, n_steps: int) -> None:
         """Hold the current command for ``n_steps`` physics steps of ``dt`` (external forces
@@ -162,7 +197,10 @@ class SimRobot:
         d = self.data
         # wheel acceleration limit, uniform scaling keeps the twist direction
         dw = self._wheel_cmd - self._wheel_now
-        step = self.wheel_accel_limit * dt * n_steps
+        limit = self.wheel_accel_limit
+        if self._emergency and np.abs(self._wheel_cmd).max() <= np.abs(self._wheel_now).max():
+            limit = self.emergency_accel_limit  # a protective stop: only while slowing down
+        step = limit * dt * n_steps
         peak = float(np.abs(dw).max())
         if peak > step:
             self._wheel_now = self._wheel_now + dw * (step / peak)

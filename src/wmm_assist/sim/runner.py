@@ -137,40 +137,46 @@ class Simulation:
         return builder.build(metadata=metadata or {})
 
     def _row(self, s: RobotState, cmd: Command, forces, plogs, controller) -> dict[str, float]:
-        row: dict[str, float] = {"t": s.t}
+        """One log row: the robot's signals (:data:`ROBOT_COLUMNS`), then each person's force and
+        numeric log entries (``<name>_<key>``), then the controller's ``signals()``
+        (``ctrl_<key>``)."""
+        q, qd = s.q, s.q_dot
+        c, sn = math.cos(q[2]), math.sin(q[2])
+        w = s.wrench_world if s.wrench_world is not None else _NAN6
+        values = [s.t, q[0], q[1], q[2]]
         # base velocity in the base frame, as in the recording schema (and a ROS Odometry twist)
-        c, sn = math.cos(s.q[2]), math.sin(s.q[2])
-        row.update(
-            base_x=s.q[0], base_y=s.q[1], base_yaw=s.q[2],
-            base_vx=c * s.q_dot[0] + sn * s.q_dot[1], base_vy=-sn * s.q_dot[0] + c * s.q_dot[1],
-            base_wz=s.q_dot[2],
-        )  # fmt: skip
-        for i in range(7):
-            row[f"joint_{i + 1}"] = s.q[3 + i]
-        for i in range(7):
-            row[f"tau_{i + 1}"] = s.arm_torque[i]
-        for i, name in enumerate(("FL", "FR", "RL", "RR")):
-            row[f"wheel_{name}"] = cmd.wheel_rates[i]
-        for i in range(7):
-            row[f"cmd_joint_{i + 1}"] = cmd.arm_rates[i]
-        for i, a in enumerate("xyz"):
-            row[f"tool_{a}"] = s.tool_pos[i]
-        for i, a in enumerate("xyz"):
-            row[f"tool_v{a}"] = s.tool_vel[i]
-        w = s.wrench_world if s.wrench_world is not None else np.full(6, np.nan)
-        for i, k in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
-            row[k] = w[i]
+        values += [c * qd[0] + sn * qd[1], -sn * qd[0] + c * qd[1], qd[2]]
+        values += q[3:].tolist()
+        values += s.arm_torque.tolist()
+        values += np.asarray(cmd.wheel_rates, dtype=float).tolist()
+        values += np.asarray(cmd.arm_rates, dtype=float).tolist()
+        values += s.tool_pos.tolist()
+        values += s.tool_vel[:3].tolist()
+        values += w.tolist()
+        row = dict(zip(ROBOT_COLUMNS, values, strict=True))
         for name, f in forces.items():
-            for i, a in enumerate("xyz"):
-                row[f"{name}_f{a}"] = f[i]
+            row[f"{name}_fx"], row[f"{name}_fy"], row[f"{name}_fz"] = f.tolist()
             for key, val in plogs[name].items():
-                if isinstance(val, bool | int | float | np.floating) and not isinstance(val, str):
+                if isinstance(val, bool | int | float | np.floating):
                     row[f"{name}_{key}"] = float(val)
         sig = getattr(controller, "signals", None)
         if sig is not None:
             for key, val in sig().items():
                 row[f"ctrl_{key}"] = float(val)
         return row
+
+
+_NAN6 = np.full(6, np.nan)
+#: The robot's columns of every log, in order (units: recording schema, docs/recording-schema.md)
+ROBOT_COLUMNS = (
+    "t", "base_x", "base_y", "base_yaw", "base_vx", "base_vy", "base_wz",
+    *(f"joint_{i}" for i in range(1, 8)),
+    *(f"tau_{i}" for i in range(1, 8)),
+    "wheel_FL", "wheel_FR", "wheel_RL", "wheel_RR",
+    *(f"cmd_joint_{i}" for i in range(1, 8)),
+    "tool_x", "tool_y", "tool_z", "tool_vx", "tool_vy", "tool_vz",
+    "fx", "fy", "fz", "tx", "ty", "tz",
+)  # fmt: skip
 
 
 def check_duration(name: str, value: float, low: float, high: float) -> float:

@@ -4,8 +4,9 @@ Three parts, one task:
 
 - :class:`ComanipController` -- the whole-body task-space controller (100 Hz). Position
   compliance by the eq-3 admittance, orientation held by :class:`OrientationHold`, and
-  ``v = J^+ x_dot + (I - J^+ J) v_N`` (eq 6, ``W = I_11``, ``r = 6``) with the force-capability
-  null-space velocity of eq 9 when ``null_space=True``. Demonstration mode (``skill=None``): 3-D
+  ``v = J^+ x_dot + (I - J^+ J) v_N`` (eq 6, ``r = 6``; ``W = I_11`` with the wheels counted by
+  rim speed, see :class:`ControlParams`) with the force-capability null-space velocity of eq 9
+  when ``null_space=True`` plus a posture term. Demonstration mode (``skill=None``): 3-D
   admittance driven by the measured force minus the static load (the load a support surface
   takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): lift
   and lower by admittance in z only, driven by the measured force plus the estimated
@@ -23,7 +24,6 @@ Forces: the force applied to the robot, N.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -167,7 +167,7 @@ class ReproductionParams:
     """
 
     targets: tuple[float, float, float, float] | None = None
-    reach_tolerance: float = 0.005
+    reach_tolerance: float = 0.01
     onset_fraction: float = 0.03
     timeout_factor: float = 1.0
     wait_max: float = 15.0
@@ -211,7 +211,15 @@ class ComanipModel:
         Mean demonstrated displacements ``(lift dz, carry dx, carry dy, lower |dz|)``, m.
     step_durations : array, shape (3,)
         Longest demonstration of each step (lift, carry, lower), s.
+    spring_ranges : array, shape (2, 2)
+        Per lift/lower row: the [min, max] of the demonstrated ``dz`` (m). :meth:`f_est`
+        evaluates eq 25 at ``dz`` clamped into it (eq 25 extrapolates without bound outside the
+        data; the clamped value is the force at the nearest demonstrated position).
     n_demonstrations : int
+    spring_bandwidth : float
+        Eq 25's weights ``w_k(z)`` are the responsibilities of the position-marginal mixture
+        with every standard deviation multiplied by this factor (1: the EM components as fitted;
+        see :class:`LearnParams`).
     info : dict
         How it was learned (JSON-serialisable).
     """
@@ -223,10 +231,13 @@ class ComanipModel:
     lower_stiffness: np.ndarray
     targets: np.ndarray
     step_durations: np.ndarray
+    spring_ranges: np.ndarray | None = None
     n_demonstrations: int = 0
+    spring_bandwidth: float = 1.0
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        positive("spring_bandwidth", self.spring_bandwidth)
         for name in ("lift_gmm", "carry_gmm", "lower_gmm"):
             if not isinstance(getattr(self, name), GaussianMixture):
                 raise ParameterError(name, getattr(self, name), "a GaussianMixture")
@@ -239,6 +250,13 @@ class ComanipModel:
         kl = finite_array("lower_stiffness", self.lower_stiffness, (self.lower_gmm.n_components,))
         tg = finite_array("targets", self.targets, (4,))
         sd = finite_array("step_durations", self.step_durations, (3,))
+        rng = self.spring_ranges
+        rng = np.array([[-np.inf, np.inf]] * 2) if rng is None else np.asarray(rng, dtype=float)
+        if rng.shape != (2, 2) or np.any(np.isnan(rng)) or np.any(rng[:, 0] > rng[:, 1]):
+            raise ParameterError("spring_ranges", self.spring_ranges, "(2, 2) [min, max] rows")
+        rng = rng.copy()
+        rng.setflags(write=False)
+        object.__setattr__(self, "spring_ranges", rng)
         if np.any(sd <= 0):
             raise ParameterError("step_durations", sd, "three durations > 0 s")
         for name, arr in (
@@ -251,11 +269,12 @@ class ComanipModel:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         # the reproduction objects: eq 25 on the position-marginal mixture, eq 27 on (dx, dy)
+        bw = float(self.spring_bandwidth)
         object.__setattr__(
-            self, "lift_spring", VirtualSpringModel(self.lift_gmm.marginal([0]), ks)
+            self, "lift_spring", VirtualSpringModel(spring_weights(self.lift_gmm, bw), ks)
         )
         object.__setattr__(
-            self, "lower_spring", VirtualSpringModel(self.lower_gmm.marginal([0]), kl)
+            self, "lower_spring", VirtualSpringModel(spring_weights(self.lower_gmm, bw), kl)
         )
         object.__setattr__(self, "carry_gmr", GMR(self.carry_gmm, [0, 1], [2, 3]))
 
@@ -274,8 +293,11 @@ class ComanipModel:
         return getattr(self, f"{step}_gmm")
 
     def f_est(self, step: str, dz: float) -> float:
-        """Eq 25: estimated demonstrator force (N, vertical) at displacement ``dz`` (m)."""
-        return float(self.spring(step).force(np.array([float(dz)]))[0])
+        """Eq 25: estimated demonstrator force (N, vertical) at displacement ``dz`` (m), with
+        ``dz`` clamped into the demonstrated range (``spring_ranges``)."""
+        lo, hi = self.spring_ranges[0 if step == "lift" else 1]
+        z = min(max(float(dz), lo), hi)
+        return float(self.spring(step).force(np.array([z]))[0])
 
     def carry_velocity(self, d) -> np.ndarray:
         """Eq 27: GMR carry velocity (2,) m/s at the displacement ``d`` (2,) m."""
@@ -292,8 +314,10 @@ class ComanipModel:
         arrays["lower_stiffness"] = self.lower_stiffness
         arrays["targets"] = self.targets
         arrays["step_durations"] = self.step_durations
+        arrays["spring_ranges"] = self.spring_ranges
         params = {
             "n_demonstrations": int(self.n_demonstrations),
+            "spring_bandwidth": float(self.spring_bandwidth),
             "info": self.info,
             **{f"{s}_gmm": self.gmm(s)._params() for s in STEPS},
         }
@@ -305,9 +329,7 @@ class ComanipModel:
         arrays, params, _ = load_model(path, MODEL_KIND, (MODEL_VERSION,))
         gmms = {}
         for step in STEPS:
-            sub = {
-                k[len(step) + 1 :]: v for k, v in arrays.items() if k.startswith(f"{step}_")
-            }
+            sub = {k[len(step) + 1 :]: v for k, v in arrays.items() if k.startswith(f"{step}_")}
             gmms[step] = GaussianMixture._from_file(path, sub, params.get(f"{step}_gmm", {}))
         need = ("lift_stiffness", "lower_stiffness", "targets", "step_durations")
         missing = [n for n in need if n not in arrays]
@@ -322,11 +344,21 @@ class ComanipModel:
                 arrays["lower_stiffness"],
                 arrays["targets"],
                 arrays["step_durations"],
+                spring_ranges=arrays.get("spring_ranges"),
                 n_demonstrations=int(params.get("n_demonstrations", 0)),
+                spring_bandwidth=float(params.get("spring_bandwidth", 1.0)),
                 info=params.get("info", {}),
             )
         except ParameterError as exc:
             raise ModelFileError(f"model file {path} holds an invalid model: {exc}") from exc
+
+
+def spring_weights(gmm: GaussianMixture, bandwidth: float = 1.0) -> GaussianMixture:
+    """The 1-D mixture whose responsibilities weight eq 25: the position marginal (dimension
+    0) of ``gmm`` with its standard deviations scaled by ``bandwidth``."""
+    m = gmm.marginal([0])
+    b2 = float(bandwidth) ** 2
+    return GaussianMixture(m.priors, m.means, m.covariances * b2, reg_covar=m.reg_covar * b2)
 
 
 # ============================================================================ controller
@@ -474,9 +506,7 @@ class ComanipController:
         if not np.isfinite(v).all():
             return self._start_stop(state, "non_finite_command", dt)
         self._v_last = v
-        self._sig.update(
-            mode=_MODE_CODES[self.mode], vx_cmd=lin[0], vy_cmd=lin[1], vz_cmd=lin[2]
-        )
+        self._sig.update(mode=_MODE_CODES[self.mode], vx_cmd=lin[0], vy_cmd=lin[1], vz_cmd=lin[2])
         return Command.from_v(v)
 
     # -- demonstration: 3-D admittance -----------------------------------------------------
@@ -547,16 +577,25 @@ class ComanipController:
             sign = 1.0 if mode == "lift" else -1.0
             f_est = self.skill.f_est(mode, d[2])
             vz = self._z_admittance(dt, force[2] + f_est)
-            self._sig.update(f_est=f_est, blend=0.0)
-            err = self._x_ref - x
-            lin = np.array([kp * err[0], kp * err[1], vz + self.params.tracking_gain * err[2]])
             progress = sign * d[2]
+            # convergence: near the target the admittance velocity is blended into a
+            # proportional approach to it (as in the carry)
+            b = _smoothstep(progress / target, rp.blend_start, rp.blend_end)
+            err = self._x_ref - x
+            v_adm = vz + self.params.tracking_gain * err[2]
+            v_att = rp.attractor_gain * (sign * target - d[2])
+            cap = max(abs(v_adm), rp.attractor_speed_min)
+            v_att = max(-cap, min(cap, v_att))
+            if b > 0.0:
+                self._x_ref[2] = x[2]
+            self._sig.update(f_est=f_est, blend=b)
+            lin = np.array([kp * err[0], kp * err[1], (1.0 - b) * v_adm + b * v_att])
             if math.isnan(self._onset_t) and progress > rp.onset_fraction * target:
                 self._onset_t = t
-            table_stop = mode == "lower" and self._sig["table"] > 0 and progress > 0.5 * target
+            on_table = self._sig["table"] > 0 and progress > 0.9 * target
             if progress >= (1.0 - rp.reach_tolerance) * target:
                 self._finish(t, x, "reached")
-            elif table_stop:
+            elif mode == "lower" and on_table:
                 self._finish(t, x, "table")
             elif not math.isnan(self._onset_t) and t - self._onset_t > limit:
                 self._finish(t, x, "timeout")
@@ -584,13 +623,7 @@ class ComanipController:
             v_g = self.skill.carry_velocity(d)
         except ParameterError:  # far outside the demonstrations: attractor only
             v_g = np.zeros(2)
-        if s <= rp.blend_start:
-            b = 0.0
-        elif s >= rp.blend_end:
-            b = 1.0
-        else:
-            u = (s - rp.blend_start) / (rp.blend_end - rp.blend_start)
-            b = u * u * (3.0 - 2.0 * u)
+        b = _smoothstep(s, rp.blend_start, rp.blend_end)
         cap = max(float(np.linalg.norm(v_g)), rp.attractor_speed_min)
         v_a = _cap_norm(rp.attractor_gain * (goal - d), cap)
         return (1.0 - b) * v_g + b * v_a, b
@@ -641,6 +674,16 @@ class ComanipController:
         return v_n
 
 
+def _smoothstep(s: float, lo: float, hi: float) -> float:
+    """0 below ``lo``, 1 above ``hi``, ``3u^2 - 2u^3`` between (``u`` the position in it)."""
+    if s <= lo:
+        return 0.0
+    if s >= hi:
+        return 1.0
+    u = (s - lo) / (hi - lo)
+    return u * u * (3.0 - 2.0 * u)
+
+
 def _cap_norm(v: np.ndarray, cap: float) -> np.ndarray:
     n = float(np.linalg.norm(v))
     return v * (cap / n) if n > cap else v
@@ -671,7 +714,7 @@ class SplitParams:
     vertical_on: float = 0.02
     horizontal_on: float = 0.05
     edge_fraction: float = 0.01
-    end_fraction: float = 0.1
+    end_fraction: float = 0.01
     min_duration: float = 0.5
 
     def __post_init__(self):
@@ -778,8 +821,8 @@ def split_demonstration(rec: Recording, params: SplitParams | None = None) -> St
     # neighbouring steps never overlap: a slow creep at the end of one step (or a drift before
     # the next) belongs to it only until the neighbour's detected core begins
     lift = (lift[0], min(lift[1], carry[0], carry_c[0]))
-    carry = (max(carry[0], lift[1]), min(carry[1], lower[0], lower_c[0]))
-    lower = (max(lower[0], carry[1]), lower[1])
+    carry = (max(carry[0], lift[1], lift_c[1]), min(carry[1], lower[0], lower_c[0]))
+    lower = (max(lower[0], carry[1], carry_c[1]), lower[1])
     times = {
         s: (float(t[a]), float(t[min(b, t.size - 1)]))
         for s, (a, b) in zip(STEPS, (lift, carry, lower), strict=True)
@@ -811,6 +854,12 @@ class LearnParams:
     static_load : tuple of 3 floats
         N, subtracted from the force columns: for a lab recording the measured force while the
         object is held still (its weight share on the robot, e.g. ``(0, 0, -share m g)``).
+    spring_bandwidth : float
+        Scale of the position-marginal standard deviations in eq 25's weights (default 5).
+        With the EM components' own widths (1) the components barely overlap in z, so eq 25
+        is close to ``K_k (mu_k - z)`` near each centre: zero force at every centre, and the
+        least squares of eq 26 leaves ~30 N RMS on a 50 N profile. Widened weights overlap and
+        the same eq 26 fits the demonstrated force to ~3-4 N RMS (docs/parts/comanip.md).
     split : SplitParams
     stride : int
         Keep every ``stride``-th sample (100 Hz recordings: 1).
@@ -818,21 +867,25 @@ class LearnParams:
 
     n_components: tuple[int, int, int] = (10, 12, 10)
     gmm: GMMParams = field(default_factory=lambda: GMMParams(reg_covar=1e-6, seed=0))
-    stiffness: StiffnessParams = field(default_factory=lambda: StiffnessParams(ridge=1e-8))
+    stiffness: StiffnessParams = field(default_factory=lambda: StiffnessParams(ridge=1e-6))
     force_column: str = "demonstrator"
     static_load: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    spring_bandwidth: float = 5.0
     split: SplitParams = field(default_factory=SplitParams)
     stride: int = 1
 
     def __post_init__(self):
         if len(self.n_components) != 3:
-            raise ParameterError("n_components", self.n_components, "three ints (lift, carry, lower)")
+            raise ParameterError(
+                "n_components", self.n_components, "three ints (lift, carry, lower)"
+            )
         for i, k in enumerate(self.n_components):
             positive_int(f"n_components[{i}]", k)
         finite_array("static_load", self.static_load, (3,))
         if not isinstance(self.force_column, str) or not self.force_column:
             raise ParameterError("force_column", self.force_column, "a column-name prefix")
         positive_int("stride", self.stride)
+        positive("spring_bandwidth", self.spring_bandwidth)
 
 
 def _forces(rec: Recording, params: LearnParams) -> np.ndarray:
@@ -910,7 +963,8 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         gp = GMMParams(**{**asdict(params.gmm), "n_components": k})
         gmms[s] = fit_gmm(X, gp)
         if s != "carry":
-            springs[s] = fit_stiffness(gmms[s], X, [0], X[:, 2], params.stiffness)
+            w = spring_weights(gmms[s], params.spring_bandwidth)
+            springs[s] = fit_stiffness(w, X[:, :1], [0], X[:, 2], params.stiffness)
     targets = np.array(
         [
             np.mean([d[2] for d in disp["lift"]]),
@@ -925,6 +979,7 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         "static_load": list(params.static_load),
         "reg_covar": params.gmm.reg_covar,
         "stiffness_ridge": params.stiffness.ridge,
+        "spring_bandwidth": params.spring_bandwidth,
         "residual_rms_N": {s: springs[s].residual_rms for s in ("lift", "lower")},
         "mean_durations_s": {s: float(np.mean(durations[s])) for s in STEPS},
     }
@@ -936,10 +991,13 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         springs["lower"].stiffness,
         targets,
         np.array([max(durations[s]) for s in STEPS]),
+        spring_ranges=np.array(
+            [
+                [np.vstack(data[s])[:, 0].min(), np.vstack(data[s])[:, 0].max()]
+                for s in ("lift", "lower")
+            ]
+        ),
         n_demonstrations=len(recs),
+        spring_bandwidth=params.spring_bandwidth,
         info=info,
     )
-
-
-def _as_sequence(x) -> Sequence:
-    return x if isinstance(x, list | tuple) else [x]
