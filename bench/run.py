@@ -17,7 +17,14 @@ sys.path.insert(0, str(HERE))
 
 from harness import run_case  # noqa: E402
 
-MODULES = ["bench_robot", "bench_control", "bench_dmp", "bench_gmm", "bench_capability", "bench_sim"]
+MODULES = [
+    "bench_robot",
+    "bench_control",
+    "bench_dmp",
+    "bench_gmm",
+    "bench_capability",
+    "bench_sim",
+]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -139,8 +139,9 @@ def test_emergency_stops_and_drift_small(emergency):
     assert m["reaction_time_s"] <= bound + 1e-9
     # the barrier alone (the paper's Algorithm 2) is much slower; informational metric
     assert m["reaction_time_barrier_only_s"] > m["reaction_time_s"]
-    assert math.isfinite(m["drift_after_release_anchor_m"])
-    assert abs(m["drift_after_release_anchor_m"]) < 0.25
+    assert 0.0 <= m["drift_after_release_paper_m"] < 0.25
+    # re-anchoring on contact loss (the default) never drifts more than the literal release
+    assert m["drift_after_release_m"] <= m["drift_after_release_paper_m"] + 0.005
     for name, r in result.series.items():
         dv = np.diff(r["ctrl_cmd_vx"])
         assert np.all(np.isfinite(r["ctrl_cmd_vx"])), name

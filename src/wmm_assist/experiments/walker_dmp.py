@@ -105,11 +105,14 @@ CONFIG_CLASS = DmpConfig
 HEADLINES: list[Headline] = [
     Headline("vac_force_mean_N", "VAC only: mean traction force |f_x|", 17.9, "N", "info"),
     Headline("dmp_force_mean_N", "cooperative DMP: mean traction force |f_x|", 7.6, "N", "info"),
-    Headline("force_reduction", "traction force reduction", 0.575, "1", "> 0",
-             lambda v: v > 0.0),
-    Headline("power_peak_reduction", "peak power reduction", 0.54, "1", "> 0",
-             lambda v: v > 0.0),
-    Headline("work_reduction", "work reduction", 0.65, "1", "> 0", lambda v: v > 0.0),
+    # the paper's figures are the floor (issue #7 goals)
+    Headline("force_reduction", "traction force reduction", 0.575, "1", ">= 0.575",
+             lambda v: v >= 0.575),
+    Headline("power_peak_reduction", "peak power reduction", 0.54, "1", ">= 0.54",
+             lambda v: v >= 0.54),
+    Headline("work_reduction", "work reduction", 0.65, "1", ">= 0.65", lambda v: v >= 0.65),
+    Headline("distance_ratio", "distance DMP / VAC (equal distance)", 1.0, "1",
+             "within 5 % of 1", lambda v: abs(v - 1.0) <= 0.05),
     Headline("gait_period_s", "learned gait period T_demo", 2.25, "s", "within 3 % of 2.25",
              lambda v: abs(v / 2.25 - 1.0) <= 0.03),
     Headline("gait_speed_mps", "learned gait speed m_dot_ave", 0.1741, "m/s",
@@ -278,6 +281,7 @@ def effort_metrics(vac, dmp) -> dict[str, float]:
     m["power_peak_reduction"] = reduction(m["vac_power_peak_W"], m["dmp_power_peak_W"])
     m["work_reduction"] = reduction(m["vac_work_J"], m["dmp_work_J"])
     m["work_positive_reduction"] = reduction(m["vac_work_positive_J"], m["dmp_work_positive_J"])
+    m["distance_ratio"] = m["dmp_distance_m"] / m["vac_distance_m"]
     m["arm_rate_max_radps"] = max(arm_rates_max(vac), arm_rates_max(dmp))
     return m
 
@@ -433,6 +437,13 @@ def run(
     for key in ("gait_period_error", "gait_speed_error"):
         if abs(metrics[key]) > 0.03:
             notes.append(f"{key} = {metrics[key]:+.3f}: outside the 3 % goal")
+    for key, floor in (("force_reduction", 0.575), ("power_peak_reduction", 0.54),
+                       ("work_reduction", 0.65)):  # fmt: skip
+        if not metrics.get(key, float("nan")) >= floor:
+            notes.append(
+                f"{key} = {metrics.get(key, float('nan')):.3f} is short of the paper's {floor}"
+                " (see the loop analysis note above for the reason)"
+            )
     if progress is not None:
         progress(0.95, "figures")
     figures = [

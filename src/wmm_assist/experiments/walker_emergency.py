@@ -9,10 +9,10 @@ lets go of the handles (``release``). Measured from the F/T sensor and the base:
 - ``distance_after_trigger_m``: distance travelled over that interval;
 - ``drift_after_release_m``: distance travelled after the user lets go.
 
-The scenario runs with the default controller (cooperative DMP + emergency brake, the headline
-numbers) and, for information, twice more: with the brake off (the paper's barrier alone,
-``reaction_time_barrier_only_s``, ``distance_after_trigger_barrier_only_m``) and with the opt-in
-re-anchoring on contact loss (``drift_after_release_anchor_m``).
+The scenario runs with the default controller (cooperative DMP + emergency brake + re-anchoring
+on contact loss, the headline numbers) and, for information, twice more: with the brake off (the
+paper's barrier alone, ``reaction_time_barrier_only_s``, ``distance_after_trigger_barrier_only_m``)
+and with Algorithm 2's literal release (g frozen, ``drift_after_release_paper_m``).
 """
 
 from __future__ import annotations
@@ -48,10 +48,10 @@ class EmergencyConfig:
         The user walks on at ``go_time``, lets go at ``release_time``; run length (s).
     seed : int
     compare_variants : bool
-        Also run the barrier-only and re-anchoring variants (informational metrics).
+        Also run the barrier-only and literal-release variants (informational metrics).
     release_sweep : tuple of float
         Extra release times (s, each after ``go_time``): the scenario is rerun letting go at
-        each, with the paper's reading and with re-anchoring, for the spread of the drift
+        each, with the default re-anchoring and the paper's literal release, for the spread of the drift
         (``drift_sweep_*`` metrics, informational); ``()`` skips it.
     """
 
@@ -102,6 +102,10 @@ HEADLINES: list[Headline] = [
              "info"),
     Headline("drift_after_release_m", "drift after the user lets go", 0.10, "m",
              "<= 0.10 (aim 0.03)", lambda v: v <= 0.10),
+    Headline("drift_sweep_max_m", "worst drift over the release-time sweep", 0.10, "m",
+             "<= 0.10", lambda v: v <= 0.10),
+    Headline("reaction_time_barrier_only_s", "reaction time, DMP barrier alone (no brake)",
+             0.15, "s", "info"),
 ]  # fmt: skip
 
 
@@ -136,7 +140,8 @@ def emergency_metrics(rec, config: EmergencyConfig, f_z_lim: float, accel_limit:
     k = int(np.searchsorted(t, config.release_time))
     m["release_time_s"] = float(t[min(k, t.size - 1)])
     kk = min(k, t.size - 1)
-    m["drift_after_release_m"] = float(x[-1] - x[kk])
+    # the distance moved after the user let go, either way (backwards counts too)
+    m["drift_after_release_m"] = float(abs(x[-1] - x[kk]))
     m["speed_at_release_mps"] = float(speed[kk])
     gm = rec["ctrl_dmp_g"][kk] - rec["ctrl_dmp_m"][kk] if "ctrl_dmp_g" in rec else math.nan
     m["tracking_error_at_release_m"] = float(gm)
@@ -174,7 +179,7 @@ def run(
     if config.compare_variants:
         variants += [
             ("barrier_only", replace(opts, emergency_brake=False)),
-            ("anchor", replace(opts, anchor_on_release=True)),
+            ("paper_release", replace(opts, anchor_on_release=False)),
         ]
     accel = _base_accel_limit(lab.robot)
     runs = {}
@@ -198,10 +203,10 @@ def run(
         metrics["reaction_time_barrier_only_s"] = b["reaction_time_s"]
         metrics["distance_after_trigger_barrier_only_m"] = b["distance_after_trigger_m"]
         metrics["drift_after_release_barrier_only_m"] = b["drift_after_release_m"]
-    if "anchor" in runs:
-        a = runs["anchor"][1]
-        metrics["drift_after_release_anchor_m"] = a["drift_after_release_m"]
-        metrics["reaction_time_anchor_s"] = a["reaction_time_s"]
+    if "paper_release" in runs:
+        a = runs["paper_release"][1]
+        metrics["drift_after_release_paper_m"] = a["drift_after_release_m"]
+        metrics["reaction_time_paper_release_s"] = a["reaction_time_s"]
     if config.release_sweep:
         metrics.update(_release_sweep(config, lab, model, accel))
     notes = _notes(metrics, accel)
@@ -230,10 +235,10 @@ def _base_accel_limit(robot: SimRobot) -> float:
 
 
 def _release_sweep(config: EmergencyConfig, lab, model, accel: float) -> dict[str, float]:
-    """Drift after release for each time of ``config.release_sweep``, paper and re-anchoring."""
+    """Drift after release for each time of ``config.release_sweep``, default and literal."""
     setup = config.setup
     tail = config.duration - config.release_time
-    drifts: dict[str, list[float]] = {"paper": [], "anchor": []}
+    drifts: dict[str, list[float]] = {"default": [], "paper": []}
     for r in config.release_sweep:
         cfg = replace(config, release_time=r, duration=r + tail, release_sweep=())
         tl = [
@@ -242,7 +247,7 @@ def _release_sweep(config: EmergencyConfig, lab, model, accel: float) -> dict[st
             (cfg.go_time, "go"),
             (cfg.release_time, "release"),
         ]  # fmt: skip
-        for name, anchor in (("paper", False), ("anchor", True)):
+        for name, anchor in (("default", True), ("paper", False)):
             opts = replace(setup.options, anchor_on_release=anchor)
             ctrl = lab.controller(
                 "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=opts
@@ -253,7 +258,7 @@ def _release_sweep(config: EmergencyConfig, lab, model, accel: float) -> dict[st
     out: dict[str, float] = {"drift_sweep_count": float(len(config.release_sweep))}
     for name, vals in drifts.items():
         a = np.asarray(vals)
-        key = "drift_sweep" if name == "paper" else "drift_sweep_anchor"
+        key = "drift_sweep" if name == "default" else "drift_sweep_paper"
         out[f"{key}_min_m"] = float(a.min())
         out[f"{key}_mean_m"] = float(a.mean())
         out[f"{key}_max_m"] = float(a.max())
@@ -290,23 +295,21 @@ def _notes(m: dict, accel: float) -> list[str]:
             "delta_g lies ahead of the walker by the tracking error and the DMP (omega = 2 "
             "rad/s) approaches it asymptotically (informational)"
         )
-    if "drift_after_release_anchor_m" in m:
+    if "drift_after_release_paper_m" in m:
         notes.append(
-            f"drift after release {m['drift_after_release_m']:.3f} m (paper reading: Delta1 = 0 "
-            "freezes g and the walker closes the tracking error g - m; the paper reports ~0.10 m "
-            "for the same reason); opt-in re-anchoring g = m, n = 0 on contact loss: "
-            f"{m['drift_after_release_anchor_m']:.3f} m (informational). The paper-reading drift "
-            f"follows the tracking error g - m at the release ({m['tracking_error_at_release_m']:.3f}"
-            f" m, speed {m['speed_at_release_mps']:.3f} m/s), which swings with the slow loop "
-            "oscillation of the personalisation phase (walker-dmp notes), so it depends on when "
-            "the user lets go"
+            f"drift after release {m['drift_after_release_m']:.3f} m with the default "
+            "re-anchoring (g = m, n = 0 when contact is lost, the paper's intent that the walker "
+            "is not driven without the user's force); Algorithm 2 step 5 literally (g frozen, the "
+            "walker closes the tracking error g - m, the paper's ~0.10 m): "
+            f"{m['drift_after_release_paper_m']:.3f} m (informational); that drift follows the "
+            "tracking error at the moment of release, so it depends on when the user lets go"
         )
     if "drift_sweep_mean_m" in m:
         notes.append(
-            f"drift after release over {int(m['drift_sweep_count'])} release times: paper "
-            f"reading {m['drift_sweep_min_m']:.3f} .. {m['drift_sweep_max_m']:.3f} m (mean "
-            f"{m['drift_sweep_mean_m']:.3f}); re-anchoring {m['drift_sweep_anchor_min_m']:.3f} "
-            f".. {m['drift_sweep_anchor_max_m']:.3f} m (mean {m['drift_sweep_anchor_mean_m']:.3f})"
+            f"drift after release over {int(m['drift_sweep_count'])} release times: default "
+            f"{m['drift_sweep_min_m']:.3f} .. {m['drift_sweep_max_m']:.3f} m (mean "
+            f"{m['drift_sweep_mean_m']:.3f}); literal release {m['drift_sweep_paper_min_m']:.3f} "
+            f".. {m['drift_sweep_paper_max_m']:.3f} m (mean {m['drift_sweep_paper_mean_m']:.3f})"
         )
     if not (math.isfinite(r) and r <= 0.15):
         notes.append(

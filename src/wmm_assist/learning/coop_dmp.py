@@ -54,6 +54,10 @@ class CoopDmpParams:
         Emergency thresholds (N): ``f_z < -f_z_lim`` or ``f_x > f_x_lim``.
     v_max : float
         Saturation of the commanded velocity (m/s).
+    lead_attractor : bool
+        When contact starts (Delta1 rises) and the gait was learned with the moving attractor,
+        place g at ``m + m_dot_ave tau / beta_n``, the lead it has in steady walking and in the
+        learned gait (``g_demo``); otherwise the walker starts a full lag behind the user.
     release : {"rest", "reset"}
         How a latched emergency clears (module docstring).
     v_rest : float
@@ -72,6 +76,7 @@ class CoopDmpParams:
     f_z_lim: float = 40.0
     f_x_lim: float = 40.0
     v_max: float = 1.0
+    lead_attractor: bool = True
     release: str = "rest"
     v_rest: float = 0.005
     max_substep: float = 0.01
@@ -143,6 +148,12 @@ class CooperativeDmp:
         self._ab = dp.alpha_n * dp.beta_n
         self._period = model.t_demo
         self._v_ave = model.m_dot_ave
+        # lead of the attractor over the walker at a gait start (moving attractor only)
+        self._lead = (
+            model.m_dot_ave * dp.tau / dp.beta_n
+            if model.attractor == "moving" and self.params.lead_attractor
+            else 0.0
+        )
         self._time_basis = dp.basis_space == "time"
         self._sigmoid = dp.phase == "sigmoid"
         self._alpha_k = dp.alpha_kappa
@@ -233,6 +244,10 @@ class CooperativeDmp:
         if delta1:
             if not self.delta1:
                 self.s = 0.0
+                if self._lead > 0.0 and self.g < self.m + self._lead:
+                    # the gait was learned against g_demo = m_dot_ave (s + tau / beta_n): start
+                    # each gait with the attractor that lead, as in steady walking
+                    self.g = self.m + self._lead
             f, kappa = self.forcing(self.s)
             g_dot = self._v_ave + xdot_f
             v = p.v_max

@@ -129,3 +129,16 @@ class WeightedPinv:
 def base_only_weights(n_wheels: int = 4, n_arm: int = 7) -> np.ndarray:
     """W = diag(I_4, 0_7) of Section 7.2: all motion to the base, none to the arm."""
     return np.diag(np.concatenate((np.ones(n_wheels), np.zeros(n_arm))))
+
+
+def rim_speed_weights(wheel_radius: float, n_wheels: int = 4, n_arm: int = 7) -> np.ndarray:
+    """W = I_11 of Section 7.3 with the wheels measured by their rim speed r omega (m/s).
+
+    In the project's coordinates (wheel rates in rad/s) that is W = diag(I_4 / r^2, I_7). With a
+    literal W = I in rad/s, a metre of base travel costs 1/r = 13 times more than a radian of
+    arm motion, and the minimum-norm solution leaves the base almost still.
+    """
+    from ..validation import positive
+
+    r = positive("wheel_radius", wheel_radius)
+    return np.diag(np.concatenate((np.full(n_wheels, 1.0 / (r * r)), np.ones(n_arm))))

@@ -38,7 +38,7 @@ from ..learning.gmm import GaussianMixture, GMMParams, fit_gmm
 from ..learning.gmr import GMR
 from ..learning.impedance import StiffnessParams, VirtualSpringModel, fit_stiffness
 from ..robot.model import N_V, WmmModel
-from ..robot.pinv import WeightedPinv
+from ..robot.pinv import WeightedPinv, rim_speed_weights
 from ..robot.spec import ARM_VELOCITY_LIMITS
 from ..sim.robot_iface import Command, RobotState
 from ..validation import finite_array, in_range, nonnegative, positive, positive_int
@@ -431,8 +431,9 @@ class ComanipController:
         self.orientation = OrientationHold(self.params.orientation)
         ww = self.params.wheel_weight
         if ww is None:
-            ww = 1.0 / model.spec.base.wheel_radius**2
-        self.W = np.diag(np.concatenate((np.full(4, ww), np.ones(7))))
+            self.W = rim_speed_weights(model.spec.base.wheel_radius)
+        else:
+            self.W = np.diag(np.concatenate((np.full(4, ww), np.ones(7))))
         self._pinv = WeightedPinv(self.W)
         vlim = np.concatenate((np.full(4, model.spec.base.wheel_speed_limit), ARM_VELOCITY_LIMITS))
         self.velocity_limits = self.params.velocity_scale * vlim
