@@ -175,3 +175,25 @@ def test_random_forces_bounded_and_never_past_limit(model, seq, dt):
             else:
                 limit = None
             m_prev = o.m
+
+
+def test_gait_start_places_the_attractor_lead(model):
+    """On first contact g = m + m_dot_ave tau / beta_n, the lead of g_demo in the learned gait;
+    without it the walker starts a full lag behind and moves less in the first gait."""
+    dp = model.params
+    lead = model.m_dot_ave * dp.tau / dp.beta_n
+    with_lead = CooperativeDmp(model)
+    with_lead.reset(0.5)
+    out = run(with_lead, 1)
+    assert out[0].g == pytest.approx(0.5 + lead + model.m_dot_ave * DT, rel=1e-9)
+    without = CooperativeDmp(model, CoopDmpParams(lead_attractor=False))
+    without.reset(0.5)
+    out_no = run(without, 1)
+    assert out_no[0].g == pytest.approx(0.5 + model.m_dot_ave * DT, rel=1e-9)
+    n = int(round(model.t_demo / DT))
+    gait_with = run(with_lead, n - 1)[-1].m - 0.5
+    gait_without = run(without, n - 1)[-1].m - 0.5
+    # with the lead the first gait covers about the demonstrated stride, without it much less
+    stride = model.m_dot_ave * model.t_demo
+    assert abs(gait_with - stride) < abs(gait_without - stride)
+    assert gait_with == pytest.approx(stride, rel=0.25)

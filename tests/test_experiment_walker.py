@@ -167,3 +167,11 @@ def test_configs_validate_and_round_trip():
         walker_dmp.DmpConfig(demo_seeds=())
     with pytest.raises(ValueError, match="go_time"):
         walker_emergency.EmergencyConfig(go_time=8.1)
+
+
+def test_phase_sweep_config_is_validated():
+    from wmm_assist.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="phase_sweep"):
+        walker_dmp.DmpConfig(phase_sweep=(0.5, 1.2))
+    assert walker_dmp.DmpConfig().quick().phase_sweep == ()

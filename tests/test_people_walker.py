@@ -319,3 +319,23 @@ def test_bad_step_inputs_raise():
         user.reset(-1)
     with pytest.raises(ParameterError, match="timeline"):
         WalkerUser(timeline=5)
+
+
+@pytest.mark.parametrize("phase", [0.25, 0.5, 0.9])
+def test_gait_phase_shifts_the_intended_speed(phase):
+    """gait_phase = p starts the user p of a cycle later: v(t; p) = v(t + p T; 0)."""
+    base = WalkerUser(WalkerUserParams(lean_phase=0.0))
+    shifted = WalkerUser(WalkerUserParams(lean_phase=0.0, gait_phase=phase))
+    base.reset(0)
+    shifted.reset(0)
+    t = np.arange(0.0, 5.0, 0.01)
+    state = PointState(np.r_[0.0, 0.0, HANDLE_Z], np.zeros(3))
+    v0 = np.array([base.step(ti, 0.01, state).log["v_intended"] for ti in t])
+    v1 = np.array([shifted.step(ti, 0.01, state).log["v_intended"] for ti in t])
+    expected = V_BAR * (1 + 0.3 * np.sin(2 * np.pi * (t / T_GAIT + phase)))
+    # the intended speed is scaled by the user's start-up ramp (walking factor), equal in both
+    np.testing.assert_allclose(
+        v1 / expected, v0 / (V_BAR * (1 + 0.3 * np.sin(2 * np.pi * t / T_GAIT))), rtol=1e-9
+    )
+    with pytest.raises(ParameterError, match="gait_phase"):
+        WalkerUserParams(gait_phase=1.0)

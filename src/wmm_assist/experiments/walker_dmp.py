@@ -70,6 +70,11 @@ class DmpConfig:
         Seed of the personalisation runs.
     compare_velocity_path : bool
         Also run the opt-in ``xf_path="velocity"`` reading (``dmp_alt_*`` metrics).
+    phase_sweep : tuple of float
+        Gait phases of the simulated user at t = 0 (fractions of a cycle, ``WalkerUserParams.
+        gait_phase``) for which learning and personalisation are rerun: how much the reductions
+        depend on the user's gait being in or out of phase with the cloned gait
+        (``phase_sweep_*`` metrics, informational); ``()`` skips it.
     """
 
     user: WalkerUserParams = field(default_factory=WalkerUserParams)
@@ -84,8 +89,13 @@ class DmpConfig:
     max_duration: float = 60.0
     seed: int = 10
     compare_velocity_path: bool = True
+    phase_sweep: tuple[float, ...] = (0.25, 0.5, 0.75)
 
     def __post_init__(self):
+        sweep = tuple(float(f) for f in self.phase_sweep)
+        if any(not 0.0 <= f < 1.0 for f in sweep):
+            raise ParameterError("phase_sweep", self.phase_sweep, "fractions in [0, 1)")
+        object.__setattr__(self, "phase_sweep", sweep)
         for name in ("demo_duration", "distance", "max_duration"):
             positive(name, getattr(self, name))
         seeds = tuple(self.demo_seeds)
@@ -97,7 +107,7 @@ class DmpConfig:
 
     def quick(self) -> DmpConfig:
         """Short horizons for tests: 8 s demonstrations, 1.2 m personalisation runs."""
-        return replace(self, demo_duration=8.0, distance=1.2, max_duration=20.0)
+        return replace(self, demo_duration=8.0, distance=1.2, max_duration=20.0, phase_sweep=())
 
 
 CONFIG_CLASS = DmpConfig
@@ -344,10 +354,15 @@ def _loop_notes(m: dict[str, float]) -> list[str]:
         f"{m['loop_gain_margin_db']:.2f} dB; dominant closed-loop pole "
         f"{m['loop_pole_real']:+.3f} +- {m['loop_pole_imag']:.3f}j (period "
         f"{m['loop_period_s']:.2f} s, damping ratio {m['loop_damping_ratio']:.3f}). Measured in "
-        f"the DMP run: gait-averaged force oscillation, first cycle {m['dmp_force_osc_period_s']:.2f}"
-        f" s, amplitude {m['dmp_force_osc_amplitude_N']:.1f} N; the loop is close to marginal, so"
-        " the user's force swings and the peak power hardly falls (user model and Table 1 gains"
-        " are fixed, not tuned)",
+        "the DMP run: gait-averaged force oscillation "
+        + (
+            f"first cycle {m['dmp_force_osc_period_s']:.2f} s, "
+            if math.isfinite(m["dmp_force_osc_period_s"])
+            else "(no full slow cycle in the run), "
+        )
+        + f"amplitude {m['dmp_force_osc_amplitude_N']:.1f} N. The slow mode is close to marginal,"
+        " so whatever excites it (a start-up far from steady walking, a change of pace) decays"
+        " only slowly; user model and Table 1 gains are fixed, not tuned",
     ]
     if "dmp_alt_force_mean_N" in m:
         notes.append(
@@ -371,9 +386,14 @@ def _loop_notes(m: dict[str, float]) -> list[str]:
                 f", velocity reading {m['dmp_alt_power_peak_after_start_W']:.2f} W (reduction "
                 f"{m['dmp_alt_power_peak_after_start_reduction']:.3f})"
             )
+        at_start = m["dmp_power_peak_after_start_W"] < 0.95 * m["dmp_power_peak_W"]
         notes.append(
-            txt + "; in the DMP runs the overall peak is the start-up, when the DMP accelerates "
-            "from rest behind the user (informational)"
+            txt
+            + (
+                "; the DMP run's overall peak is in the start-up (informational)"
+                if at_start
+                else "; the DMP run's peak is not in the start-up (informational)"
+            )
         )
     return notes
 
@@ -384,24 +404,71 @@ def _effort_notes(m: dict[str, float]) -> list[str]:
         "(f_x < 0) counts as effort; the signed mean is *_force_signed_mean_N. Work = int f_x v_x "
         "dt as in the paper (signed); *_work_positive_J integrates only p > 0",
     ]
-    if m["dmp_force_min_N"] < -5.0:
+    swing = m["dmp_force_peak_N"] - m["dmp_force_min_N"]
+    if swing > 10.0:
+        slow = m.get("dmp_force_osc_amplitude_N", math.nan)
+        gait_locked = math.isfinite(slow) and slow < 0.25 * swing
         notes.append(
-            f"under the cooperative DMP the force swings between {m['dmp_force_min_N']:.1f} and "
-            f"{m['dmp_force_peak_N']:.1f} N: the loop user force -> VAC xdot_f -> integrated "
-            "attractor g (eq 17) -> DMP (alpha_n = 4, beta_n = 1) -> walker -> user's arm "
-            "spring-damper (300 N/m, 30 N s/m) is close to marginal (loop analysis below) and "
-            "swings in a slow, weakly damped oscillation (period ~5 s) around the user; the "
-            "signed force and the work fall a lot, the force magnitude and the peak power much "
-            "less"
+            f"under the cooperative DMP the force still swings between {m['dmp_force_min_N']:.1f}"
+            f" and {m['dmp_force_peak_N']:.1f} N; averaged over one gait period it varies by "
+            f"{slow:.1f} N, so the swing is "
+            + (
+                "mostly at the gait period: the simulated user's gait clock runs from the start"
+                " of the run, the cloned gait from the moment contact is detected, and the two"
+                " stay out of phase (a person entrains to the walker's rhythm; the user model, fixed"
+                " by the simulated-lab issue, does not). That residual push and pull is what keeps"
+                " the peak power up"
+                if gait_locked
+                else "a slow oscillation of the user-walker loop (loop analysis below)"
+            )
         )
     for key, paper in (("force_reduction", 0.575), ("power_peak_reduction", 0.54),
                        ("work_reduction", 0.65)):  # fmt: skip
         v = m[key]
         if not v > 0.0:
-            notes.append(f"{key} = {v:.3f}: no reduction (goal > 0 missed; paper {paper})")
+            notes.append(f"{key} = {v:.3f}: no reduction (goal >= {paper} missed)")
         elif v < paper:
-            notes.append(f"{key} = {v:.3f} is below the paper's {paper}")
+            notes.append(f"{key} = {v:.3f} is short of the paper's {paper} (the goal)")
     return notes
+
+
+REDUCTIONS = ("force_reduction", "power_peak_reduction", "work_reduction")
+
+
+def _phase_sweep(config: DmpConfig, lab: WalkerLab, progress=None) -> dict[str, float]:
+    """Rerun learning and personalisation with the user's gait started at other phases."""
+    values: dict[str, list[float]] = {k: [] for k in REDUCTIONS}
+    for phase in config.phase_sweep:
+        cfg = replace(
+            config, user=replace(config.user, gait_phase=phase), compare_velocity_path=False
+        )
+        _, model = learn(cfg, lab)
+        recs = personalise(cfg, model, lab)
+        m = effort_metrics(recs["vac"], recs["dmp"])
+        for key in REDUCTIONS:
+            values[key].append(m[key])
+        if progress is not None:
+            progress(0.9, f"phase sweep {phase:.2f}")
+    out: dict[str, float] = {"phase_sweep_count": float(len(config.phase_sweep))}
+    for key, vals in values.items():
+        out[f"phase_sweep_{key}_min"] = float(min(vals))
+        out[f"phase_sweep_{key}_max"] = float(max(vals))
+    return out
+
+
+def _sweep_notes(m: dict[str, float]) -> list[str]:
+    if "phase_sweep_count" not in m:
+        return []
+    parts = ", ".join(
+        f"{key} {m[f'phase_sweep_{key}_min']:.2f} .. {m[f'phase_sweep_{key}_max']:.2f}"
+        for key in REDUCTIONS
+    )
+    return [
+        f"the same experiment with the user's gait started {int(m['phase_sweep_count'])} other "
+        f"ways in its cycle (WalkerUserParams.gait_phase): {parts}. The reductions depend mostly "
+        "on whether the user's fixed gait clock happens to be in phase with the cloned gait "
+        "(informational; the headline run is the default user, gait_phase = 0)"
+    ]
 
 
 def run(
@@ -433,17 +500,12 @@ def run(
     metrics["arm_rate_max_radps"] = max(
         metrics["arm_rate_max_radps"], *(arm_rates_max(d) for d in demos)
     )
-    notes = _effort_notes(metrics) + _loop_notes(metrics)
+    if config.phase_sweep:
+        metrics.update(_phase_sweep(config, lab, progress))
+    notes = _effort_notes(metrics) + _loop_notes(metrics) + _sweep_notes(metrics)
     for key in ("gait_period_error", "gait_speed_error"):
         if abs(metrics[key]) > 0.03:
             notes.append(f"{key} = {metrics[key]:+.3f}: outside the 3 % goal")
-    for key, floor in (("force_reduction", 0.575), ("power_peak_reduction", 0.54),
-                       ("work_reduction", 0.65)):  # fmt: skip
-        if not metrics.get(key, float("nan")) >= floor:
-            notes.append(
-                f"{key} = {metrics.get(key, float('nan')):.3f} is short of the paper's {floor}"
-                " (see the loop analysis note above for the reason)"
-            )
     if progress is not None:
         progress(0.95, "figures")
     figures = [

@@ -70,6 +70,9 @@ class WalkerUserParams:
         Mean vertical support load (N) and its gait oscillation amplitude (N).
     lean_phase : float or None
         Phase of the load oscillation, rad; ``None`` draws it from the seed.
+    gait_phase : float
+        Where in the gait cycle the user is at t = 0, as a fraction of the cycle in [0, 1)
+        (0: the intended speed is at its mean and rising).
     vertical_max : float
         Saturation of the downward force, N (must exceed every scripted load).
     yaw_torque : float
@@ -103,6 +106,7 @@ class WalkerUserParams:
     lean_load: float = 10.0
     lean_amplitude: float = 3.0
     lean_phase: float | None = None
+    gait_phase: float = 0.0
     vertical_max: float = 100.0
     yaw_torque: float = 0.0
     speed_time_constant: float = 0.3
@@ -130,6 +134,7 @@ class WalkerUserParams:
         nonnegative("lean_amplitude", self.lean_amplitude)
         if self.lean_phase is not None:
             in_range("lean_phase", self.lean_phase, -1e3, 1e3)
+        in_range("gait_phase", self.gait_phase, 0.0, 1.0, high_open=True)
         in_range("vertical_max", self.vertical_max, self.lean_load + self.lean_amplitude, math.inf)
         in_range("yaw_torque", self.yaw_torque, -1e3, 1e3)
         nonnegative("speed_time_constant", self.speed_time_constant)
@@ -249,7 +254,7 @@ class WalkerUser:
         gap = s_h - self._s
         stumbling, halted = self._stumbling(t)
 
-        omega_t = 2.0 * math.pi * t / self.gait_period_
+        omega_t = 2.0 * math.pi * (t / self.gait_period_ + p.gait_phase)
         v_int = (
             self._w * self._pace * self.mean_speed_ * (1.0 + p.speed_amplitude * math.sin(omega_t))
         )
