@@ -514,3 +514,17 @@ def test_real_experiments_config_show_round_trip(capsys):
 def test_fake_folder_is_not_a_package(fake):
     # sanity: the launcher text formats to valid Python
     compile(textwrap.dedent(LAUNCHER.format(folder=str(fake))), "launch", "exec")
+
+
+def test_mass_override_keeps_each_mass_with_its_weight_share():
+    from wmm_assist.experiments import registry
+    from wmm_assist.experiments.comanip import ComanipConfig, demo_seed
+
+    exp = registry.get("comanip")
+    cfg = cli.apply_overrides(exp, ComanipConfig(), mass=[5.0, 1.0], seed=None)
+    assert cfg.masses == (5.0, 1.0) and cfg.weight_shares == (0.37, 0.50)
+    with pytest.raises(cli.ParameterError, match="--mass"):
+        cli.apply_overrides(exp, ComanipConfig(), mass=[2.0], seed=None)
+    # a mass's demonstrations do not depend on which other masses run
+    seeds = {demo_seed(0, m, i) for m in (1.0, 3.0, 5.0, 10.0) for i in range(99)}
+    assert len(seeds) == 4 * 99 and demo_seed(0, 5.0, 0) != demo_seed(1, 5.0, 0)

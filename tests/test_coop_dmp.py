@@ -197,3 +197,93 @@ def test_gait_start_places_the_attractor_lead(model):
     stride = model.m_dot_ave * model.t_demo
     assert abs(gait_with - stride) < abs(gait_without - stride)
     assert gait_with == pytest.approx(stride, rel=0.25)
+
+
+# --- gait phase synchronisation (PhaseSyncParams) ---------------------------------------------
+
+from wmm_assist.learning.coop_dmp import PhaseSyncParams  # noqa: E402
+
+
+def _spring_user_loop(ctrl, offset, seconds=40.0, k=300.0, c=30.0, amp=0.3):
+    """A user walking at 0.174 (1 + amp sin(w t + 2 pi offset)) holding the walker through a
+    spring-damper arm; returns (t, m_dot, s) of the DMP."""
+    w = 2 * np.pi / T
+    x_u, m_prev = 0.35, 0.0
+    ts, vs, ss = [], [], []
+    ctrl.reset(0.0)
+    for i in range(int(seconds / DT)):
+        t = i * DT
+        v_u = 0.174 * (1 + amp * math.sin(w * t + 2 * np.pi * offset))
+        x_u += v_u * DT
+        f_x = 10.0 + k * (x_u - ctrl.m - 0.35) + c * (v_u - ctrl.m_dot)
+        o = ctrl.step(DT, 0.0, f_x, -10.0)
+        ts.append(t)
+        vs.append(o.m_dot)
+        ss.append(o.gait_s)
+        m_prev = o.m
+    assert math.isfinite(m_prev)
+    return np.array(ts), np.array(vs), np.array(ss)
+
+
+def _lock_error(model, ctrl, t, s, offset):
+    """Cycle fraction between the clone's ripple phase and the user's gait at the end."""
+    w = 2 * np.pi / T
+    phi_r = math.atan2(ctrl._rip_c, ctrl._rip_s)  # ripple = R sin(w s + phi_r)
+    tail = t > t[-1] - 2 * T
+    e = (w * t[tail] + 2 * np.pi * offset) - (2 * np.pi * s[tail] / model.t_demo + phi_r)
+    z = np.mean(np.exp(1j * e))
+    return abs(np.angle(z)) / (2 * np.pi)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.2, 0.45, 0.7])
+def test_phase_sync_recovers_known_phase_shift(model, offset):
+    # the clone's gait ripple ends in phase with the user's (within 0.08 of a cycle: the arm's
+    # damper biases the lock by atan(c w / k) ~ 0.04 cycle)
+    ctrl = CooperativeDmp(model, CoopDmpParams(phase_sync=PhaseSyncParams()))
+    t, _, s = _spring_user_loop(ctrl, offset)
+    assert _lock_error(model, ctrl, t, s, offset) < 0.08
+
+
+def test_phase_sync_off_is_paper_clock(model):
+    ctrl = CooperativeDmp(model, CoopDmpParams(phase_sync=PhaseSyncParams.off()))
+    t, _, s = _spring_user_loop(ctrl, 0.45, seconds=10.0)
+    expected = np.mod(np.arange(t.size) * DT, model.t_demo)
+    assert np.allclose(s, expected, atol=1e-6)
+    # out of phase by ~ half a cycle and nothing corrects it
+    assert _lock_error(model, ctrl, t, s, 0.45) > 0.2
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.3, 0.6])
+def test_phase_sync_command_is_smooth(model, offset):
+    # the clock only changes rate (and moves once while the forcing term is off), so the
+    # command never changes faster than the 1 m/s^2 comfort acceleration of the base
+    ctrl = CooperativeDmp(model)
+    _, v, _ = _spring_user_loop(ctrl, offset, seconds=25.0)
+    assert np.all(np.isfinite(v)) and np.max(np.abs(v)) <= 1.0
+    assert np.max(np.abs(np.diff(v))) / DT < 1.0
+
+
+def test_phase_sync_rate_bounded_and_reset(model):
+    ps = PhaseSyncParams(max_rate=0.2)
+    ctrl = CooperativeDmp(model, CoopDmpParams(phase_sync=ps))
+    rng = np.random.default_rng(3)
+    for _ in range(800):
+        o = ctrl.step(DT, 0.0, float(rng.normal(10, 15)), -10.0)
+        assert abs(o.sync_rate) <= 0.2 + 1e-12 and math.isfinite(o.gait_s)
+    ctrl.reset(0.0)
+    assert ctrl.sync_rate == 0.0 and ctrl.fade == 0.0 and not ctrl._buf
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"gain": 0.0}, {"max_rate": 1.0}, {"max_rate": 0.0}, {"force_floor": -1.0}, {"window": 0.0},
+     {"fade": 0.0}, {"enabled": 1}, {"acquire": "yes"}],
+)  # fmt: skip
+def test_phase_sync_params_validated(kw):
+    with pytest.raises(ParameterError):
+        PhaseSyncParams(**kw)
+
+
+def test_coop_params_rejects_bad_phase_sync():
+    with pytest.raises(ParameterError):
+        CoopDmpParams(phase_sync={"gain": 1.0})

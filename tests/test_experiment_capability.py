@@ -138,11 +138,21 @@ def test_headline_checks():
         {"held_sag": 0.2, "stop_sag": 0.1},
         {"payload_ramp": 20.0},
         {"arm_q0": (0.0,) * 6},
+        {"wheel_weight": 0.0},
+        {"wheel_weight": float("nan")},
     ],
 )
 def test_config_validation(kw):
     with pytest.raises(ParameterError):
         CapabilityConfig(**kw)
+
+
+def test_wheel_weight_readings_of_w():
+    literal = CapabilityConfig().nullspace_params().W
+    assert literal == (1.0,) * 11
+    r = WmmModel().spec.base.wheel_radius
+    rim = CapabilityConfig(wheel_weight=None).nullspace_params().W
+    assert rim[:4] == pytest.approx((1.0 / r**2,) * 4) and rim[4:] == (1.0,) * 7
 
 
 def test_payload_windows_and_quick():

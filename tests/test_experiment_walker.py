@@ -175,3 +175,13 @@ def test_phase_sweep_config_is_validated():
     with pytest.raises(ParameterError, match="phase_sweep"):
         walker_dmp.DmpConfig(phase_sweep=(0.5, 1.2))
     assert walker_dmp.DmpConfig().quick().phase_sweep == ()
+
+
+def test_dmp_reports_paper_clock_as_no_sync(dmp):
+    result, _ = dmp
+    m = result.metrics
+    for key in ("force_reduction", "power_peak_reduction", "work_reduction", "distance_ratio"):
+        assert math.isfinite(m[f"{key}_no_sync"])
+    assert abs(m["distance_ratio_no_sync"] - 1.0) <= 0.05
+    assert "personalise_dmp_no_sync" in result.series
+    assert any("no phase synchronisation" in n for n in result.notes)

@@ -165,3 +165,33 @@ def test_bad_inputs_name_the_argument():
         WeightedPinv(np.eye(11)).pinv(np.zeros((6, 10)))
     with pytest.raises(ParameterError, match="x_dot"):
         WeightedPinv(np.eye(11)).solve(MODEL.jacobian(np.zeros(10)), [np.inf] * 6)
+
+
+def test_jacobian_result_owned_by_caller_and_any_array_like_accepted():
+    rng = np.random.default_rng(5)
+    q1, q2 = random_q(rng), random_q(rng)
+    J1 = MODEL.jacobian(q1)
+    keep = J1.copy()
+    J2 = MODEL.jacobian(q2)
+    np.testing.assert_array_equal(J1, keep)  # the second call did not overwrite the first result
+    assert not np.shares_memory(J1, J2)
+    J1[:] = 0.0  # and writing into a result does not change the model
+    np.testing.assert_array_equal(MODEL.jacobian(q1), keep)
+    np.testing.assert_array_equal(MODEL.jacobian(q1.tolist()), keep)
+
+
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (np.r_[np.zeros(9), np.inf], "q = .*finite"),
+        (np.r_[np.nan, np.zeros(9)], "q = .*finite"),
+        (np.zeros((2, 10)), "q.shape"),
+        ("abc", "q = .*real numbers"),
+        ([None] * 10, "q = .*finite"),
+        ([[0.0]] * 10, "q.shape"),
+    ],
+)
+def test_jacobian_rejects_bad_q(bad, match):
+    for fn in (MODEL.jacobian, MODEL.jacobian_q, MODEL.fk):
+        with pytest.raises(ParameterError, match=match):
+            fn(bad)

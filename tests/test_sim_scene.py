@@ -6,6 +6,7 @@ import pytest
 from wmm_assist.io.recording import Recording
 from wmm_assist.robot import presets
 from wmm_assist.robot.mecanum import MecanumKinematics
+from wmm_assist.sim.person import PersonOutput
 from wmm_assist.sim.robot_iface import Command, SimRobot
 from wmm_assist.sim.runner import Contact, Simulation
 from wmm_assist.sim.scene import ObjectConfig, Scene, SceneConfig
@@ -139,3 +140,64 @@ def test_object_scene_and_bad_config():
         ObjectConfig(mass=-1.0)
     with pytest.raises(ValueError, match="carried_object"):
         SceneConfig(end_effector="walker", carried_object=ObjectConfig())
+
+
+class ShiftingLog:
+    """A person with no force whose numeric log keys change for a while, then change back."""
+
+    def reset(self, seed):
+        self.n = 0
+
+    def step(self, t, dt, state):
+        self.n += 1
+        if 50 <= self.n < 100:
+            log = {"n": float(self.n), "b": 2.0, "events": ("x",) if self.n == 50 else ()}
+        else:
+            log = {"a": 1.0, "n": float(self.n), "flag": self.n % 2 == 0, "p": np.zeros(3)}
+        return PersonOutput(np.zeros(3), log)
+
+
+class CountingHold(Hold):
+    """A fixed command with log signals; counts how often they are asked for."""
+
+    calls = 0
+
+    def signals(self):
+        self.calls += 1
+        return {"k": float(self.calls)}
+
+
+def test_log_keeps_first_columns_when_person_keys_change():
+    robot = SimRobot(Scene(SceneConfig(end_effector="walker")), quiet_sensor())
+    ctrl = CountingHold()
+    sim = Simulation(robot, [Contact("p", ShiftingLog(), "tool")])
+    rec = sim.run(ctrl, 3.0, presets.q_full(presets.WALKER_ARM_Q))
+    names = rec.names
+    assert names[-7:] == ["p_fx", "p_fy", "p_fz", "p_a", "p_n", "p_flag", "ctrl_k"]
+    assert "p_b" not in names and "p_p" not in names
+    assert len(rec) == 300 and ctrl.calls == 300  # signals() once per tick
+    np.testing.assert_array_equal(rec["ctrl_k"], np.arange(1, 301))
+    np.testing.assert_array_equal(rec["p_n"], np.arange(1, 301))
+    a = rec["p_a"]
+    assert np.isnan(a[49:99]).all() and (a[:49] == 1.0).all() and (a[99:] == 1.0).all()
+    flag = rec["p_flag"]
+    assert np.isnan(flag[49:99]).all()
+    np.testing.assert_array_equal(flag[99:], (np.arange(100, 301) % 2 == 0).astype(float))
+    assert [e[1] for e in rec.events] == ["p:x"]
+
+
+class NamedLog:
+    def reset(self, seed):
+        pass
+
+    def step(self, t, dt, state):
+        return PersonOutput(np.zeros(3), {"x": 7.0})
+
+
+def test_log_column_named_like_a_robot_column_overwrites_it():
+    robot = SimRobot(Scene(SceneConfig(end_effector="walker")), quiet_sensor())
+    sim = Simulation(robot, [Contact("tool", NamedLog(), "tool")])
+    rec = sim.run(Hold(), 0.5, presets.q_full(presets.WALKER_ARM_Q))
+    assert rec.names.count("tool_x") == 1
+    assert (rec["tool_x"] == 7.0).all()
+    assert rec["tool_y"].std() >= 0.0 and np.isfinite(rec["tool_y"]).all()

@@ -192,7 +192,9 @@ def apply_overrides(
     fields = set(registry.config_fields(type(config)))
     changes: dict[str, Any] = {}
     if mass:
-        if "masses" in fields:
+        if "masses" in fields and "weight_shares" in fields:
+            changes["masses"], changes["weight_shares"] = _mass_subset(config, mass)
+        elif "masses" in fields:
             changes["masses"] = tuple(float(m) for m in mass)
         elif "mass" in fields and len(mass) == 1:
             changes["mass"] = float(mass[0])
@@ -216,6 +218,23 @@ def apply_overrides(
         raise
     except (TypeError, ValueError) as exc:
         raise ParameterError(", ".join(changes), list(changes.values()), str(exc)) from exc
+
+
+def _mass_subset(config: Any, mass: Sequence[float]) -> tuple[tuple, tuple]:
+    """The configured masses named by ``--mass``, with their weight shares."""
+    known = dict(zip(config.masses, config.weight_shares, strict=True))
+    picked = []
+    for m in mass:
+        hit = [k for k in known if abs(k - float(m)) < 1e-9]
+        if not hit:
+            raise ParameterError(
+                "--mass",
+                float(m),
+                f"one of the configured masses {list(known)} kg (a new mass needs its "
+                "weight_shares entry: add both to a --config file)",
+            )
+        picked.append(hit[0])
+    return tuple(picked), tuple(known[k] for k in picked)
 
 
 class _Bars:

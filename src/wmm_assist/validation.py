@@ -13,6 +13,8 @@ import numpy as np
 
 from .errors import ParameterError
 
+_ONES = {n: np.ones(n) for n in range(1, 33)}
+
 
 def finite_array(name: str, value, shape: Sequence[int | None] | None = None) -> np.ndarray:
     """Return ``value`` as a float64 array after checking shape and finiteness.
@@ -23,7 +25,7 @@ def finite_array(name: str, value, shape: Sequence[int | None] | None = None) ->
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ParameterError(name, value, "an array of real numbers") from exc
-    if shape is not None and arr.shape != tuple(shape):
+    if shape is not None and arr.shape != shape and arr.shape != tuple(shape):
         ok = arr.ndim == len(shape) and all(
             s is None or s == d for s, d in zip(shape, arr.shape, strict=False)
         )
@@ -31,7 +33,10 @@ def finite_array(name: str, value, shape: Sequence[int | None] | None = None) ->
             want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
             raise ParameterError(f"{name}.shape", arr.shape, f"shape {want}")
     # the sum is finite for every finite array short of overflow; only then is the exact test run
-    if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():
+    # (a short vector's sum as a dot with ones: same value and warnings, several times cheaper)
+    ones = _ONES.get(arr.shape[0]) if arr.ndim == 1 else None
+    total = arr.sum() if ones is None else arr.dot(ones)
+    if not math.isfinite(total) and not np.isfinite(arr).all():
         raise ParameterError(name, value, "finite values (no NaN or inf)")
     return arr
 

@@ -54,6 +54,10 @@ class CapabilityConfig:
     """Set-up of the Sec. 7.3 force-capability experiment (defaults: the paper where it says).
 
     Cost and controller (Sec. 7.3): ``w_tau``, ``u``, ``rho``, ``w1``, ``w2``, W = I_11.
+    ``wheel_weight`` is W's entry for the four wheel rates (the arm joints get 1): 1.0
+    (default) is I_11 with the wheels in rad/s; None reads I_11 with the wheels counted by
+    their rim speed (m/s), W = diag(I_4 / r^2, I_7), as the co-manipulation controller does
+    (both end points in docs/equations.md, force-capability section).
     ``k_n`` is 2.0, not the paper's 0.07: in this model's units 0.07 moves the base 3 cm in
     2 min; the gain only sets the time scale of the gradient flow, whose end point is the same
     (docs/parts/capability.md). ``k_pose`` (1/s) is the pose feedback that bounds the
@@ -77,6 +81,7 @@ class CapabilityConfig:
     k_n: float = 2.0
     k_pose: float = 2.0
     limit_margin: float = 0.05
+    wheel_weight: float | None = 1.0
     control_hz: float = 100.0
     opt_duration: float = 150.0
     opt_tol: float = 1e-6
@@ -120,7 +125,13 @@ class CapabilityConfig:
         )  # fmt: skip
 
     def nullspace_params(self) -> NullSpaceParams:
-        return NullSpaceParams(k_pose=self.k_pose, limit_margin=self.limit_margin)
+        if self.wheel_weight is None:
+            ww = 1.0 / RobotSpec().base.wheel_radius ** 2
+        else:
+            ww = positive("wheel_weight", self.wheel_weight)
+        return NullSpaceParams(
+            W=(ww,) * 4 + (1.0,) * 7, k_pose=self.k_pose, limit_margin=self.limit_margin
+        )
 
     def payload_windows(self) -> list[tuple[float, float, float]]:
         """(mass kg, on s, off s) of each payload."""

@@ -114,7 +114,8 @@ class ComanipConfig:
             raise ParameterError(
                 "weight_shares", self.weight_shares, "one share in (0, 1) per mass"
             )
-        positive_int("n_demos", self.n_demos)
+        if positive_int("n_demos", self.n_demos) > 99:
+            raise ParameterError("n_demos", self.n_demos, "an integer in [1, 99]")
         if len(self.n_components) != 3:
             raise ParameterError("n_components", self.n_components, "three ints")
         for i, k in enumerate(self.n_components):
@@ -317,25 +318,57 @@ def carry_profiles(demos, splits, goal: np.ndarray, grid: np.ndarray) -> np.ndar
     return np.array(out)
 
 
+TARGET_AXES = ("lift", "carry_x", "carry_y", "lower")
+
+
+def target_errors(targets, reached_: dict) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Reached displacements (4,) m, their relative errors (4,) and the metrics entries.
+
+    ``targets``: (lift dz, carry dx, carry dy, lower |dz|) m; ``reached_``: the controller's
+    record. The lower's destination is the table when the table was nearer than the lower
+    target at the start of the lower (``lower_to_table``): the object cannot go below it, so
+    its error is measured to the table (relative to the lower target all the same).
+    ``target_error_printed_rel`` keeps the error to the printed lower target.
+    """
+    tg = np.asarray(targets, dtype=float)
+    reached = np.array([reached_.get("lift", math.nan),
+                        *reached_.get("carry", (math.nan, math.nan)),
+                        reached_.get("lower", math.nan)])  # fmt: skip
+    printed = np.abs(reached - tg) / np.abs(tg)
+    goal = tg.copy()
+    to_table = reached_.get("lower_to_table", math.inf)
+    goal[3] = min(tg[3], to_table)
+    rel = np.abs(reached - goal) / np.abs(tg)
+
+    def as_dict(v):
+        return dict(zip(TARGET_AXES, (float(x) for x in v), strict=True))
+
+    def worst(v):
+        return float(np.max(v)) if np.all(np.isfinite(v)) else math.inf
+
+    return (
+        reached,
+        rel,
+        {
+            "lower_destination_m": float(goal[3]),
+            "target_error_rel": as_dict(rel),
+            "target_error_max_rel": worst(rel),
+            "target_error_printed_rel": as_dict(printed),
+            "target_error_printed_max_rel": worst(printed),
+        },
+    )
+
+
 def reproduction_metrics(config: ComanipConfig, demos, splits, rep: Recording,
                          ctl: ComanipController) -> dict:  # fmt: skip
     """Reached displacements, target errors, force and velocity MAE (see docs)."""
     tg = np.asarray(config.targets)
-    r = ctl.reached_
-    reached = np.array([
-        r.get("lift", math.nan),
-        r.get("carry", (math.nan, math.nan))[0],
-        r.get("carry", (math.nan, math.nan))[1],
-        r.get("lower", math.nan),
-    ])  # fmt: skip
-    rel = np.abs(reached - tg) / np.abs(tg)
+    reached, rel, errors = target_errors(tg, ctl.reached_)
     out = {
         "lift_reached_m": reached[0], "carry_reached_x_m": reached[1],
         "carry_reached_y_m": reached[2], "lower_reached_m": reached[3],
-        "target_error_rel": dict(zip(("lift", "carry_x", "carry_y", "lower"),
-                                     (float(v) for v in rel), strict=True)),
-        "target_error_max_rel": float(np.max(rel)) if np.all(np.isfinite(rel)) else math.inf,
-        "step_end": {s: r.get(f"{s}_end", "not reached") for s in STEPS},
+        **errors,
+        "step_end": {s: ctl.reached_.get(f"{s}_end", "not reached") for s in STEPS},
         "fault": ctl.fault,
     }  # fmt: skip
     # force: reproduced f_est vs the mean demonstrated force at the same displacement (the
@@ -349,7 +382,10 @@ def reproduction_metrics(config: ComanipConfig, demos, splits, rep: Recording,
         f_rep = np.asarray(rep["ctrl_f_est"][w[0] : w[1]])
         demo_t = step_forces(demos, splits, step).mean(axis=0)
         f_time[step] = float(np.mean(np.abs(_resample(f_rep) - demo_t)))
-        zr = np.abs(np.asarray(rep["tool_z"][w[0] : w[1]]) - rep["tool_z"][w[0]])
+        # displacement from the step's start (where the controller's dz is zero), not from
+        # the motion onset: f_est is eq 25 at that displacement
+        z0 = rep["tool_z"][np.flatnonzero(rep["ctrl_mode"] == code)[0]]
+        zr = np.abs(np.asarray(rep["tool_z"][w[0] : w[1]]) - z0)
         prof = []
         for rec, sp in zip(demos, splits, strict=True):
             a, b = sp.bounds(step)
@@ -402,6 +438,12 @@ def split_errors(splits, plans) -> dict:
 
 
 # ============================================================================ run
+def demo_seed(seed: int, mass: float, index: int) -> int:
+    """Seed of demonstration ``index`` (0-based) of ``mass`` kg: it depends on the mass, not on
+    which other masses run, so ``--mass 5`` repeats the 5 kg demonstrations of the full run."""
+    return seed * 10_000_000 + round(mass * 1000) * 100 + index + 1
+
+
 def run(config: ComanipConfig | None = None, out_dir: Path | str = "out/comanip", *,
         quick: bool = False, progress: Progress | None = None,
         masses: tuple[float, ...] | None = None) -> ExperimentResult:  # fmt: skip
@@ -427,13 +469,13 @@ def run(config: ComanipConfig | None = None, out_dir: Path | str = "out/comanip"
     learned: dict = {}
     n_jobs = len(pairs) * (config.n_demos + 1)
     done = 0
-    for mi, (mass, share) in enumerate(pairs):
+    for mass, share in pairs:
         key = f"{mass:g}kg"
         rig = _rig(config, mass)
         demos, plans = [], []
         for i in range(config.n_demos):
             _say(progress, done / n_jobs, f"{key}: demonstration {i + 1}")
-            seed = config.seed * 1000 + 100 * mi + i + 1
+            seed = demo_seed(config.seed, mass, i)
             rec, plan = demonstrate(config, rig, model, q0, mass, share, seed)
             demos.append(rec)
             plans.append(plan)
@@ -522,17 +564,12 @@ def simulate_model(model: ComanipModel | str | Path, config: ComanipConfig | Non
     mass, share = config.masses[0], config.weight_shares[0]
     _say(progress, 0.2, "reproduction")
     rep, ctl = reproduce(config, _rig(config, mass), wmm, q0, skill, mass, share, config.seed)
-    tg = np.asarray(config.targets)
-    r = ctl.reached_
-    reached = np.array([r.get("lift", math.nan), *r.get("carry", (math.nan, math.nan)),
-                        r.get("lower", math.nan)])  # fmt: skip
-    rel = np.abs(reached - tg) / np.abs(tg)
+    reached, rel, errors = target_errors(config.targets, ctl.reached_)
     metrics = {
         "mass_kg": mass,
         "reached_m": [float(v) for v in reached],
-        "target_error_rel": [float(v) for v in rel],
-        "target_error_max_rel": float(np.max(rel)) if np.all(np.isfinite(rel)) else math.inf,
-        "step_end": {s: r.get(f"{s}_end", "not reached") for s in STEPS},
+        **errors,
+        "step_end": {s: ctl.reached_.get(f"{s}_end", "not reached") for s in STEPS},
         "fault": ctl.fault,
         "start": start_info,
     }

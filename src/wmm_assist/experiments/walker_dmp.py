@@ -29,7 +29,7 @@ from scipy import signal
 from ..control.walker_vac import WalkerVacParams
 from ..errors import ParameterError
 from ..io.config import to_mapping
-from ..learning.coop_dmp import CoopDmpParams
+from ..learning.coop_dmp import CoopDmpParams, PhaseSyncParams
 from ..learning.gait import GaitParams
 from ..learning.gait_model import GaitModel
 from ..report import figures_walker as figs
@@ -70,6 +70,10 @@ class DmpConfig:
         Seed of the personalisation runs.
     compare_velocity_path : bool
         Also run the opt-in ``xf_path="velocity"`` reading (``dmp_alt_*`` metrics).
+    compare_no_sync : bool
+        When ``dmp.phase_sync`` is on (the default), also run the DMP with the paper-literal gait
+        clock (``PhaseSyncParams.off()``): ``*_no_sync`` metrics (informational), and the phase
+        sweep with and without the synchronisation.
     phase_sweep : tuple of float
         Gait phases of the simulated user at t = 0 (fractions of a cycle, ``WalkerUserParams.
         gait_phase``) for which learning and personalisation are rerun: how much the reductions
@@ -89,6 +93,7 @@ class DmpConfig:
     max_duration: float = 60.0
     seed: int = 10
     compare_velocity_path: bool = True
+    compare_no_sync: bool = True
     phase_sweep: tuple[float, ...] = (0.25, 0.5, 0.75)
 
     def __post_init__(self):
@@ -154,6 +159,8 @@ def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=No
     ``compare_velocity_path``, the opt-in ``"velocity"`` reading as ``"dmp_alt"``); returns
     the recordings by name."""
     runs = [("vac", "vac", config.options), ("dmp", "dmp", config.options)]
+    if config.compare_no_sync and config.dmp.phase_sync.enabled:
+        runs.append(("dmp_no_sync", "dmp", config.options))
     if config.compare_velocity_path:
         runs.append(("dmp_alt", "dmp", replace(config.options, xf_path="velocity")))
     recs = {}
@@ -161,7 +168,9 @@ def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=No
     for k, (name, mode, options) in enumerate(runs):
         ctrl = lab.controller(
             mode, vac_params=config.vac, model=model if mode == "dmp" else None,
-            dmp_params=config.dmp, dmp_options=options,
+            dmp_params=(replace(config.dmp, phase_sync=PhaseSyncParams.off())
+                        if name == "dmp_no_sync" else config.dmp),
+            dmp_options=options,
         )  # fmt: skip
         a = lo + (1.0 - lo) * 0.9 * k / n
         b = lo + (1.0 - lo) * 0.9 * (k + 1) / n
@@ -317,6 +326,22 @@ def alt_metrics(vac, alt) -> dict[str, float]:
     return m
 
 
+def no_sync_metrics(vac, rec) -> dict[str, float]:
+    """``*_no_sync``: the DMP with the paper-literal gait clock against the same VAC run."""
+    e, ev = effort(rec), effort(vac)
+    m = {
+        "dmp_force_mean_N_no_sync": e["force_mean"],
+        "dmp_power_peak_W_no_sync": e["power_peak"],
+        "dmp_work_J_no_sync": e["work"],
+        "dmp_distance_m_no_sync": e["distance"],
+        "force_reduction_no_sync": reduction(ev["force_mean"], e["force_mean"]),
+        "power_peak_reduction_no_sync": reduction(ev["power_peak"], e["power_peak"]),
+        "work_reduction_no_sync": reduction(ev["work"], e["work"]),
+        "distance_ratio_no_sync": e["distance"] / ev["distance"],
+    }
+    return m
+
+
 def after_start_metrics(recs, t_from: float) -> dict[str, float]:
     """Peak power after the start-up (rows with ``t >= t_from`` s) per run and its reductions
     against the VAC (informational: in the DMP runs the overall peak is the start-up, when the
@@ -337,6 +362,8 @@ def _loop_metrics(config: DmpConfig, model: GaitModel, recs) -> dict[str, float]
     osc = force_oscillation(recs["dmp"], model.t_demo)
     m["dmp_force_osc_period_s"] = osc["osc_period_s"]
     m["dmp_force_osc_amplitude_N"] = osc["osc_amplitude_N"]
+    if "dmp_no_sync" in recs:
+        m.update(no_sync_metrics(recs["vac"], recs["dmp_no_sync"]))
     if "dmp_alt" in recs:
         m.update(alt_metrics(recs["vac"], recs["dmp_alt"]))
         osc = force_oscillation(recs["dmp_alt"], model.t_demo)
@@ -373,6 +400,14 @@ def _loop_notes(m: dict[str, float]) -> list[str]:
             f"(reduction {m['dmp_alt_force_reduction']:.3f}), peak power reduction "
             f"{m['dmp_alt_power_peak_reduction']:.3f}, work reduction "
             f"{m['dmp_alt_work_reduction']:.3f} (informational; headline numbers are eq 17's)"
+        )
+    if "force_reduction_no_sync" in m:
+        notes.append(
+            "paper-literal gait clock (no phase synchronisation, informational *_no_sync): "
+            f"|f_x| {m['dmp_force_mean_N_no_sync']:.2f} N (reduction "
+            f"{m['force_reduction_no_sync']:.3f}), peak power {m['dmp_power_peak_W_no_sync']:.2f}"
+            f" W (reduction {m['power_peak_reduction_no_sync']:.3f}), work "
+            f"{m['dmp_work_J_no_sync']:.1f} J (reduction {m['work_reduction_no_sync']:.3f})"
         )
     if "dmp_power_peak_after_start_W" in m:
         txt = (
@@ -437,7 +472,7 @@ REDUCTIONS = ("force_reduction", "power_peak_reduction", "work_reduction")
 
 def _phase_sweep(config: DmpConfig, lab: WalkerLab, progress=None) -> dict[str, float]:
     """Rerun learning and personalisation with the user's gait started at other phases."""
-    values: dict[str, list[float]] = {k: [] for k in REDUCTIONS}
+    values: dict[str, list[float]] = {}
     for phase in config.phase_sweep:
         cfg = replace(
             config, user=replace(config.user, gait_phase=phase), compare_velocity_path=False
@@ -445,30 +480,46 @@ def _phase_sweep(config: DmpConfig, lab: WalkerLab, progress=None) -> dict[str, 
         _, model = learn(cfg, lab)
         recs = personalise(cfg, model, lab)
         m = effort_metrics(recs["vac"], recs["dmp"])
+        if "dmp_no_sync" in recs:
+            m.update(no_sync_metrics(recs["vac"], recs["dmp_no_sync"]))
         for key in REDUCTIONS:
-            values[key].append(m[key])
+            for k in (key, f"{key}_no_sync"):
+                if k in m:
+                    values.setdefault(k, []).append(m[k])
         if progress is not None:
             progress(0.9, f"phase sweep {phase:.2f}")
     out: dict[str, float] = {"phase_sweep_count": float(len(config.phase_sweep))}
     for key, vals in values.items():
-        out[f"phase_sweep_{key}_min"] = float(min(vals))
-        out[f"phase_sweep_{key}_max"] = float(max(vals))
+        base, suffix = (
+            (key[: -len("_no_sync")], "_no_sync") if key.endswith("_no_sync") else (key, "")
+        )
+        for stat, fn in (("min", min), ("max", max), ("mean", lambda v: sum(v) / len(v))):
+            out[f"phase_sweep_{base}_{stat}{suffix}"] = float(fn(vals))
     return out
 
 
 def _sweep_notes(m: dict[str, float]) -> list[str]:
     if "phase_sweep_count" not in m:
         return []
-    parts = ", ".join(
-        f"{key} {m[f'phase_sweep_{key}_min']:.2f} .. {m[f'phase_sweep_{key}_max']:.2f}"
-        for key in REDUCTIONS
-    )
-    return [
+
+    def span(suffix):
+        return ", ".join(
+            f"{key} {m[f'phase_sweep_{key}_min{suffix}']:.2f} .. "
+            f"{m[f'phase_sweep_{key}_max{suffix}']:.2f} (mean {m[f'phase_sweep_{key}_mean{suffix}']:.2f})"
+            for key in REDUCTIONS
+        )
+
+    notes = [
         f"the same experiment with the user's gait started {int(m['phase_sweep_count'])} other "
-        f"ways in its cycle (WalkerUserParams.gait_phase): {parts}. The reductions depend mostly "
-        "on whether the user's fixed gait clock happens to be in phase with the cloned gait "
-        "(informational; the headline run is the default user, gait_phase = 0)"
+        f"ways in its cycle (WalkerUserParams.gait_phase): {span('')} (informational; the "
+        "headline run is the default user, gait_phase = 0)"
     ]
+    if "phase_sweep_force_reduction_min_no_sync" in m:
+        notes.append(
+            "phase sweep with the paper-literal gait clock (no phase synchronisation): "
+            f"{span('_no_sync')}"
+        )
+    return notes
 
 
 def run(

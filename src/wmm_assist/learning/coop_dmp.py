@@ -14,6 +14,17 @@ gait clock ``s`` (s since the current gait started, restarted every ``T_demo``).
 - ``tau n_dot = alpha_n (beta_n (g - m) - n) + Delta1 f(kappa) + Delta2 delta A_dot`` (eq 15),
   ``tau m_dot = n + Delta2 A`` (eq 16), ``A = -1 / (eta (m_L - m)^3)`` (eq 18).
 
+Gait phase synchronisation (opt-out, :class:`PhaseSyncParams`, ``CoopDmpParams.phase_sync``):
+the user's own gait clock is not the DMP's. While ``Delta1 = 1`` the gait clock ``s`` advances at
+``1 + u`` (not 1), ``|u| <= max_rate``, where ``u`` is proportional to the covariance, over the last
+gait period, of the measured push ``f_x`` with the cloned gait's velocity ripple
+``v_r(s) = m_dot_demo(s) - m_dot_ave``. With the user's arms acting as a spring (force ~ the
+integral of the speed difference), that covariance is proportional to ``sin(phi_user -
+phi_clone)`` and is minus the gradient of the mean squared gait-band force with respect to a
+shift of the clock: the clock runs faster while the user is ahead in their gait and slower while
+behind. Only the rate of the clock changes, so the forcing term (and the command) stays
+continuous.
+
 Numerics: the ``A_dot`` term is removed by integrating ``p = n - (delta / tau) A`` (then
 ``tau p_dot = alpha_n (beta_n (g - m) - n) + Delta1 f`` exactly), and each sub-step is a backward
 Euler step of the (p, m) system, which reduces to one quartic in the gap ``d = m_L - m`` solved by
@@ -24,14 +35,71 @@ velocity is saturated at ``v_max``; the command is never NaN or inf.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 from typing import NamedTuple
+
+import numpy as np
 
 from ..errors import ParameterError
 from ..validation import nonnegative, positive
 from .gait_model import GaitModel
 
 RELEASES = ("rest", "reset")
+
+
+@dataclass(frozen=True)
+class PhaseSyncParams:
+    """Synchronisation of the cloned gait with the user's gait (module docstring).
+
+    Parameters
+    ----------
+    enabled : bool
+        ``False``: the gait clock runs at rate 1 from contact (the paper's Algorithm 2 as
+        printed).
+    gain : float
+        Clock-rate offset per unit of the normalised force-ripple correlation ``rho``
+        (``u = gain * rho``, before the limit).
+    max_rate : float
+        Largest relative change of the clock rate, ``|u| <= max_rate`` (0 < max_rate < 1).
+    force_floor : float
+        Floor (N) of the force ripple's RMS in the normalisation of ``rho``
+        (``rho = cov(f_x, v_r) / (rms(v_r) max(rms(f_x - mean), force_floor))``): below it the
+        correction is proportional to the ripple, so a synchronised walker is left alone.
+    window : float
+        Length of the correlation window, in gait periods ``T_demo`` (the correction starts once
+        the window is full).
+    acquire : bool
+        Start each walk with the forcing term off; when the first window is full, move the
+        clock once by the phase error read off the push's gait component
+        (``atan2(in-phase, -quadrature)``, exact for a spring-like arm), then fade the forcing
+        term in over ``fade`` periods. The clock moves while the forcing term is off, so the
+        command does not jump.
+    fade : float
+        Fade-in of the forcing term after the acquisition, in gait periods (> 0).
+    """
+
+    enabled: bool = True
+    gain: float = 0.3
+    max_rate: float = 0.3
+    force_floor: float = 3.0
+    window: float = 1.0
+    acquire: bool = True
+    fade: float = 3.0
+
+    def __post_init__(self):
+        for name in ("enabled", "acquire"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(name, getattr(self, name), "True or False")
+        for name in ("gain", "force_floor", "window", "fade"):
+            positive(name, getattr(self, name))
+        if not (0.0 < self.max_rate < 1.0):
+            raise ParameterError("max_rate", self.max_rate, "in (0, 1)")
+
+    @classmethod
+    def off(cls) -> PhaseSyncParams:
+        """No synchronisation (the paper-literal gait clock)."""
+        return cls(enabled=False)
 
 
 @dataclass(frozen=True)
@@ -66,6 +134,9 @@ class CoopDmpParams:
         Longest integration sub-step (s).
     d_min : float
         Smallest gap ``m_L - m`` kept (m), the guard that keeps ``A`` finite.
+    phase_sync : PhaseSyncParams
+        Synchronisation of the gait clock with the user's gait (default on;
+        ``PhaseSyncParams.off()`` for the paper-literal clock).
     """
 
     eta: float = 1e4
@@ -81,8 +152,11 @@ class CoopDmpParams:
     v_rest: float = 0.005
     max_substep: float = 0.01
     d_min: float = 1e-9
+    phase_sync: PhaseSyncParams = field(default_factory=PhaseSyncParams)
 
     def __post_init__(self):
+        if not isinstance(self.phase_sync, PhaseSyncParams):
+            raise ParameterError("phase_sync", self.phase_sync, "a PhaseSyncParams")
         for name in ("eta", "delta_g", "f_z_lim", "f_x_lim", "v_max", "max_substep", "d_min"):
             positive(name, getattr(self, name))
         for name in ("delta", "f_z_contact", "f_x_in", "v_rest"):
@@ -116,6 +190,10 @@ class CoopDmpOutput(NamedTuple):
         ``m_L`` (m), NaN outside an emergency.
     reason : str
         ``""``, ``"force"`` (emergency by force thresholds) or ``"invalid input"``.
+    gait_s : float
+        Gait clock ``s`` (s since the cloned gait started) used this tick.
+    sync_rate : float
+        Clock-rate offset ``u`` of the phase synchronisation this tick (0 when off).
     """
 
     m: float
@@ -127,6 +205,8 @@ class CoopDmpOutput(NamedTuple):
     barrier: float
     m_limit: float
     reason: str
+    gait_s: float = math.nan
+    sync_rate: float = 0.0
 
 
 class CooperativeDmp:
@@ -168,7 +248,25 @@ class CooperativeDmp:
                 strict=True,
             )
         )
+        # fundamental of the learned gait's velocity ripple, v_r(s) = c1 cos(w s) + s1 sin(w s)
+        self._omega = 2.0 * math.pi / self._period
+        md = np.asarray(model.m_demo, dtype=float)
+        if md.size >= 3:
+            tg = np.linspace(0.0, self._period, md.size)
+            vd = np.gradient(md, tg)
+            wt = np.full(md.size, tg[1] - tg[0])
+            wt[[0, -1]] *= 0.5
+            norm = 2.0 / float(wt.sum())
+            self._rip_c = norm * float(np.sum(wt * vd * np.cos(self._omega * tg)))
+            self._rip_s = norm * float(np.sum(wt * vd * np.sin(self._omega * tg)))
+        else:
+            self._rip_c = self._rip_s = 0.0
         self.reset(0.0)
+
+    def ripple(self, s: float) -> float:
+        """Velocity ripple (m/s) of the learned gait at clock ``s`` (its fundamental, zero mean)."""
+        a = self._omega * s
+        return self._rip_c * math.cos(a) + self._rip_s * math.sin(a)
 
     def reset(self, m0: float = 0.0) -> None:
         """Start at rest at ``m0`` (m): ``g = m0``, switches off, emergency cleared."""
@@ -184,6 +282,64 @@ class CooperativeDmp:
         self.latched = False
         self.m_limit = math.nan
         self.reason = ""
+        self._sync_clear()
+
+    def _sync_clear(self) -> None:
+        self._buf: deque[tuple[float, float, float, float]] = deque()
+        self._span = 0.0
+        self._clock = 0.0
+        self._acquired = False
+        self.sync_rate = 0.0
+        ps = self.params.phase_sync
+        self.fade = 0.0 if (ps.enabled and ps.acquire) else 1.0
+
+    def _sync_update(self, dt: float, f_x: float) -> float:
+        """Add one sample of the push ``f_x`` at the current gait clock and return ``u``.
+
+        Over the last ``window`` gait periods ``f_x`` is fitted (least squares) by a quadratic
+        in time (the slow part: the walk's mean push and the slow user-walker oscillation) plus
+        ``A cos(w s) + B sin(w s)`` on the DMP's clock ``s``; ``rho`` is the component of
+        ``(A, B)`` along the learned gait's velocity ripple divided by
+        ``max(|(A, B)|, force_floor)``, and ``u = clip(gain rho, +-max_rate)``.
+        """
+        ps = self.params.phase_sync
+        a = self._omega * self.s
+        self._clock += dt
+        buf = self._buf
+        buf.append((dt, self._clock, f_x, a))
+        self._span += dt
+        span = ps.window * self._period
+        while len(buf) > 1 and self._span - buf[0][0] >= span - 1e-9:
+            self._span -= buf.popleft()[0]
+        if self._span < span - 1e-9:
+            return 0.0
+        if ps.acquire and self._acquired:
+            self.fade = min(1.0, self.fade + dt / (ps.fade * self._period))
+        arr = np.asarray(buf)
+        tc = arr[:, 1] - 0.5 * (arr[0, 1] + arr[-1, 1])
+        tc = tc / max(float(np.max(np.abs(tc))), 1e-9)
+        ang = arr[:, 3]
+        reg = np.column_stack((np.ones_like(tc), tc, tc * tc, np.cos(ang), np.sin(ang)))
+        sw = np.sqrt(arr[:, 0])
+        coef, *_ = np.linalg.lstsq(reg * sw[:, None], arr[:, 2] * sw, rcond=None)
+        amp_c, amp_s = float(coef[3]), float(coef[4])
+        rn = math.hypot(self._rip_c, self._rip_s)
+        if not (rn > 0.0 and math.isfinite(amp_c) and math.isfinite(amp_s)):
+            return 0.0
+        inphase = (amp_c * self._rip_c + amp_s * self._rip_s) / rn
+        if ps.acquire and not self._acquired:
+            # forcing still off: move the clock once by the phase error and start the fade-in
+            quad = (amp_s * self._rip_c - amp_c * self._rip_s) / rn
+            err = math.atan2(inphase, -quad)
+            if math.isfinite(err):
+                self.s = (self.s + err / self._omega) % self._period
+            self._acquired = True
+            return 0.0
+        rho = inphase / max(math.hypot(amp_c, amp_s), ps.force_floor)
+        u = ps.gain * rho
+        lim = ps.max_rate
+        u = lim if u > lim else (-lim if u < -lim else u)
+        return u if math.isfinite(u) else 0.0
 
     def forcing(self, s: float) -> tuple[float, float]:
         """``(f, kappa)`` of eq 13 at time ``s`` (s) since the gait started."""
@@ -241,14 +397,17 @@ class CooperativeDmp:
             self.g = self.m
             self.n = 0.0
         delta1 = 1 if (contact and normal and not self.latched) else 0
+        s_used = self.s
         if delta1:
             if not self.delta1:
-                self.s = 0.0
+                self.s = s_used = 0.0
+                self._sync_clear()
                 if self._lead > 0.0 and self.g < self.m + self._lead:
                     # the gait was learned against g_demo = m_dot_ave (s + tau / beta_n): start
                     # each gait with the attractor that lead, as in steady walking
                     self.g = self.m + self._lead
             f, kappa = self.forcing(self.s)
+            f *= self.fade
             g_dot = self._v_ave + xdot_f
             v = p.v_max
             g_dot = v if g_dot > v else (-v if g_dot < -v else g_dot)
@@ -273,8 +432,14 @@ class CooperativeDmp:
             self.latched, self.reason = True, "numerical guard"
             self.m_limit = m0 + p.delta_g
         self.m_dot = m_dot
+        u = 0.0
+        if delta1 and self.params.phase_sync.enabled:
+            u = self._sync_update(dt, f_x)
+        elif not delta1 and self._buf:
+            self._sync_clear()
+        self.sync_rate = u
         if delta1:
-            self.s += dt
+            self.s += dt * (1.0 + u)
             if self.s >= self._period:
                 self.s %= self._period
         barrier = 0.0
@@ -291,6 +456,8 @@ class CooperativeDmp:
             barrier,
             self.m_limit,
             self.reason,
+            s_used,
+            u,
         )
 
     def _substep_free(self, h: float, f: float) -> None:

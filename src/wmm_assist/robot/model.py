@@ -10,6 +10,7 @@ v = [wheel rates FL, FR, RL, RR (rad/s), arm joint rates (rad/s)], shape (11,).
 from __future__ import annotations
 
 import math
+import struct
 
 import mujoco
 import numpy as np
@@ -48,6 +49,15 @@ class WmmModel:
         F = self.base.F
         self._r4 = self.base.base.wheel_radius / 4.0
         self._M[2, :4] = F[2]
+        # raw byte view of M: G's two yaw-dependent rows are written with struct (no temporaries)
+        self._M_bytes = memoryview(self._M).cast("B")
+        self._row1_offset = self._M.strides[0]
+        # cached views of the MjData arrays used on every call
+        self._qpos = self.mj_data.qpos
+        d = self.mj_data
+        self._pose_views = {
+            sid: (d.site_xpos[sid], d.site_xmat[sid].reshape(3, 3)) for sid in self._site.values()
+        }
         self.arm_dof = np.array(
             [self.mj_model.joint(n).dofadr[0] for n in ARM_JOINT_NAMES], dtype=int
         )
@@ -70,14 +80,11 @@ class WmmModel:
 
     def _load(self, q) -> float:
         """Put q into the model's data and run kinematics; returns the base yaw."""
-        q = np.asarray(q, dtype=float)
-        # q @ q is NaN/inf iff q has a non-finite entry (or is absurdly large): one cheap check
-        if q.shape != (N_Q,) or not math.isfinite(q @ q):
-            q = finite_array("q", q, (N_Q,))
-        d = self.mj_data
-        d.qpos[:] = q
-        mujoco.mj_kinematics(self.mj_model, d)
-        mujoco.mj_comPos(self.mj_model, d)
+        q = _checked_q(q)
+        self._qpos[:] = q
+        m, d = self.mj_model, self.mj_data
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
         return float(q[2])
 
     # -- kinematics --------------------------------------------------------------------------
@@ -85,8 +92,8 @@ class WmmModel:
         """Pose of ``frame`` in the world: position (3,) in m and rotation matrix (3, 3)."""
         sid = self._frame_id(frame)
         self._load(q)
-        d = self.mj_data
-        return d.site_xpos[sid].copy(), d.site_xmat[sid].reshape(3, 3).copy()
+        pos, rot = self._pose_views[sid]
+        return pos.copy(), rot.copy()
 
     def jacobian_q(self, q, frame: str = "tool") -> np.ndarray:
         """Jacobian w.r.t. q_dot = [x_dot, y_dot, theta_dot, q_m_dot], shape (6, 10), world frame,
@@ -104,14 +111,23 @@ class WmmModel:
         sid = self._site.get(frame)
         if sid is None:
             sid = self._frame_id(frame)
-        yaw = self._load(q)
-        mujoco.mj_jacSite(self.mj_model, self.mj_data, self._jacp, self._jacr, sid)
+        # _load inlined: this is the controller's hot path
+        q = _checked_q(q)
+        self._qpos[:] = q
+        m, d = self.mj_model, self.mj_data
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, sid)
         # G(yaw) = R(yaw) F fills the top-left block of M. With F's rows r/4 [1, 1, 1, 1] and
         # r/4 [-1, 1, 1, -1], R F's first two rows are [a, b, b, a] and [-b, a, a, -b].
+        yaw = float(q[2])
         c, s = math.cos(yaw), math.sin(yaw)
         a = self._r4 * (c + s)
         b = self._r4 * (c - s)
-        self._M[:2, :4] = ((a, b, b, a), (-b, a, a, -b))
+        buf = self._M_bytes
+        _PACK4(buf, 0, a, b, b, a)
+        _PACK4(buf, self._row1_offset, -b, a, a, -b)
+        # a new array each call: the caller owns the result
         return self._jac @ self._M
 
     def arm_jacobian(self, q, frame: str = "tool") -> np.ndarray:
@@ -154,3 +170,19 @@ class WmmModel:
 
     def _check_q(self, q) -> np.ndarray:
         return finite_array("q", q, (N_Q,))
+
+
+_PACK4 = struct.Struct("4d").pack_into
+
+
+def _checked_q(q) -> np.ndarray:
+    """q as a float array of shape (10,); anything else raises finite_array's ParameterError."""
+    try:
+        arr = np.asarray(q, dtype=float)
+        # q.dot(q) is NaN/inf iff q has a non-finite entry (or is absurdly large): one cheap
+        # check (ndarray.dot is several times cheaper than the @ operator on a 10-vector)
+        if arr.shape == (N_Q,) and math.isfinite(arr.dot(arr)):
+            return arr
+    except (TypeError, ValueError):
+        pass
+    return finite_array("q", q, (N_Q,))

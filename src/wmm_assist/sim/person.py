@@ -59,6 +59,11 @@ def as_point_state(state: Any) -> PointState:
 
     A mapping needs the keys ``"position"`` and ``"velocity"``. Both must be finite, shape (3,).
     """
+    if type(state) is PointState:  # the simulator's own input: skip the generic unpacking
+        return PointState(
+            finite_array("robot_state.position", state.position, (3,)),
+            finite_array("robot_state.velocity", state.velocity, (3,)),
+        )
     if isinstance(state, Mapping):
         try:
             pos, vel = state["position"], state["velocity"]
@@ -98,7 +103,8 @@ def saturate_norm(vec: np.ndarray, limit: float) -> tuple[np.ndarray, bool]:
     Returns the (possibly scaled) copy and whether it was scaled. The direction is kept.
     """
     out = np.array(vec, dtype=float)
-    norm = float(np.linalg.norm(out))
+    flat = out.ravel()
+    norm = math.sqrt(flat.dot(flat))  # what np.linalg.norm computes, without its overhead
     if norm > limit:
         out *= limit / norm
         return out, True

@@ -95,40 +95,64 @@ class Simulation:
         plogs: dict[str, dict] = {c.name: {} for c in self.contacts}
         events: list[tuple[float, str, str]] = []
         n_ticks = int(round(duration / self.dt_control))
+        # the per-step loop's constants, looked up once
+        h = robot.model.opt.timestep
+        n_physics, dt_people, dt_control = self.physics_per_people, self.dt_people, self.dt_control
+        people = [(c.name, c.person, c.state_site, tuple(c.sites())) for c in self.contacts]
+        signals = getattr(controller, "signals", None)
+        first_sig: list | None = None  # the first row's raw person/controller keys (fast path)
+        rows: list[list] = []  # handed to the builder in blocks of _ROW_BLOCK
         state = robot.read()
         for tick in range(n_ticks):
             t = robot.t
             while pending and pending[0][0] <= t + 1e-9:
                 pending.pop(0)[1]()
-            cmd = controller.step(self.dt_control, state)
+            cmd = controller.step(dt_control, state)
             robot.send(cmd)
             for _ in range(self.people_per_control):
                 robot.clear_forces()
                 tp = robot.t
-                for c in self.contacts:
-                    pos, vel = robot.point_state(c.state_site)
-                    out = c.person.step(tp, self.dt_people, PointState(pos, vel))
+                for name, person, state_site, sites in people:
+                    pos, vel = robot.point_state(state_site)
+                    out = person.step(tp, dt_people, PointState(pos, vel))
                     f = np.asarray(out.force, dtype=float)
-                    forces[c.name] = f
-                    plogs[c.name] = out.log
-                    for ev in out.log.get("events", ()) or ():
-                        events.append((tp, f"{c.name}:{ev}", ""))
-                    sites = c.sites()
+                    forces[name] = f
+                    log = out.log
+                    plogs[name] = log
+                    for ev in log.get("events", ()) or ():
+                        events.append((tp, f"{name}:{ev}", ""))
+                    f_site = f / len(sites)
                     for s in sites:
-                        robot.apply_force(s, f / len(sites))
-                robot.advance(robot.model.opt.timestep, self.physics_per_people)
+                        robot.apply_force(s, f_site)
+                robot.advance(h, n_physics)
             state = robot.read()
-            row = self._row(state, cmd, forces, plogs, controller)
-            if builder is None:
-                builder = RecordingBuilder(list(row), capacity=n_ticks + 1)
-                names = list(row)
-            elif list(row) != names:  # a person's log changed its keys: keep the first columns
-                row = {k: row.get(k, np.nan) for k in names}
-            builder.append(list(row.values()))
+            sig, dyn_values, ctrl = _dynamic_values(forces, plogs, signals)
+            if sig == first_sig:  # the first row's columns: the values in order, no dict
+                values = _robot_values(state, cmd)
+                values += dyn_values
+                rows.append(values)
+            else:
+                row = self._row(state, cmd, forces, plogs, controller, ctrl)
+                if builder is None:
+                    builder = RecordingBuilder(list(row), capacity=n_ticks + 1)
+                    names = list(row)
+                    # rows with the same raw keys have these columns, unless two names collide
+                    if len(names) == len(ROBOT_COLUMNS) + len(dyn_values) and all(
+                        type(k) is str for k in sig if k is not _PERSON and k is not _CTRL
+                    ):
+                        first_sig = sig
+                elif list(row) != names:  # a person's log changed its keys: keep the first columns
+                    row = {k: row.get(k, np.nan) for k in names}
+                rows.append(list(row.values()))
+            if len(rows) >= _ROW_BLOCK:
+                builder.extend(np.array(rows, dtype=np.float64))
+                rows.clear()
             if progress is not None and tick % 50 == 0:
                 progress(tick / n_ticks)
             if stop_when is not None and stop_when(state):
                 break
+        if rows:
+            builder.extend(np.array(rows, dtype=np.float64))
         if progress is not None:
             progress(1.0)
         events.extend(getattr(controller, "events", ()))
@@ -136,34 +160,70 @@ class Simulation:
             builder.add_event(t_ev, name, detail)
         return builder.build(metadata=metadata or {})
 
-    def _row(self, s: RobotState, cmd: Command, forces, plogs, controller) -> dict[str, float]:
+    def _row(
+        self, s: RobotState, cmd: Command, forces, plogs, controller, ctrl=None
+    ) -> dict[str, float]:
         """One log row: the robot's signals (:data:`ROBOT_COLUMNS`), then each person's force and
         numeric log entries (``<name>_<key>``), then the controller's ``signals()``
-        (``ctrl_<key>``)."""
-        q, qd = s.q, s.q_dot
-        c, sn = math.cos(q[2]), math.sin(q[2])
-        w = s.wrench_world if s.wrench_world is not None else _NAN6
-        values = [s.t, q[0], q[1], q[2]]
-        # base velocity in the base frame, as in the recording schema (and a ROS Odometry twist)
-        values += [c * qd[0] + sn * qd[1], -sn * qd[0] + c * qd[1], qd[2]]
-        values += q[3:].tolist()
-        values += s.arm_torque.tolist()
-        values += np.asarray(cmd.wheel_rates, dtype=float).tolist()
-        values += np.asarray(cmd.arm_rates, dtype=float).tolist()
-        values += s.tool_pos.tolist()
-        values += s.tool_vel[:3].tolist()
-        values += w.tolist()
-        row = dict(zip(ROBOT_COLUMNS, values, strict=True))
+        (``ctrl_<key>``; ``ctrl``: that dict if already called)."""
+        row = dict(zip(ROBOT_COLUMNS, _robot_values(s, cmd), strict=True))
         for name, f in forces.items():
             row[f"{name}_fx"], row[f"{name}_fy"], row[f"{name}_fz"] = f.tolist()
             for key, val in plogs[name].items():
-                if isinstance(val, bool | int | float | np.floating):
+                if isinstance(val, _NUMERIC):
                     row[f"{name}_{key}"] = float(val)
-        sig = getattr(controller, "signals", None)
-        if sig is not None:
-            for key, val in sig().items():
-                row[f"ctrl_{key}"] = float(val)
+        if ctrl is None:
+            sig = getattr(controller, "signals", None)
+            ctrl = sig() if sig is not None else {}
+        for key, val in ctrl.items():
+            row[f"ctrl_{key}"] = float(val)
         return row
+
+
+def _robot_values(s: RobotState, cmd: Command) -> list[float]:
+    """The values of :data:`ROBOT_COLUMNS` for one row, in order."""
+    q, qd = s.q, s.q_dot
+    x, y, yaw = q[:3].tolist()
+    vx, vy, wz = qd[:3].tolist()
+    c, sn = math.cos(yaw), math.sin(yaw)
+    w = s.wrench_world if s.wrench_world is not None else _NAN6
+    # base velocity in the base frame, as in the recording schema (and a ROS Odometry twist)
+    values = [s.t, x, y, yaw, c * vx + sn * vy, -sn * vx + c * vy, wz]
+    values += q[3:].tolist()
+    values += s.arm_torque.tolist()
+    values += np.asarray(cmd.wheel_rates, dtype=float).tolist()
+    values += np.asarray(cmd.arm_rates, dtype=float).tolist()
+    values += s.tool_pos.tolist()
+    values += s.tool_vel[:3].tolist()
+    values += w.tolist()
+    return values
+
+
+_NUMERIC = (bool, int, float, np.floating)
+_ROW_BLOCK = 256  # log rows kept as lists before they go into the RecordingBuilder
+_PERSON, _CTRL = object(), object()  # markers in the keys of _dynamic_values
+
+
+def _dynamic_values(forces, plogs, signals) -> tuple[list, list[float], dict | None]:
+    """The values of the columns after the robot's (as :meth:`Simulation._row` orders them) and
+    their raw keys (each person's name and numeric log keys, then the controller's keys): equal
+    keys mean equal columns. Also returns the controller's ``signals()`` (None without)."""
+    sig: list = []
+    values: list[float] = []
+    for name, f in forces.items():
+        sig += (_PERSON, name)
+        values += f.tolist()
+        for key, val in plogs[name].items():
+            if isinstance(val, _NUMERIC):
+                sig.append(key)
+                values.append(float(val))
+    ctrl = None
+    if signals is not None:
+        ctrl = signals()
+        sig.append(_CTRL)  # the controller's keys follow
+        sig += ctrl
+        values += map(float, ctrl.values())
+    return sig, values, ctrl
 
 
 _NAN6 = np.full(6, np.nan)

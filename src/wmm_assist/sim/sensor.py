@@ -60,6 +60,8 @@ class SimulatedFTSensor:
         self._range = np.array([*self.hardware.force_range, *self.hardware.torque_range])
         self._sigma = np.array([self.config.force_noise_N] * 3 + [self.config.torque_noise_Nm] * 3)
         self._bias = np.asarray(self.config.bias, dtype=float)
+        self._range_list = self._range.tolist()
+        self._period = 1.0 / self.config.rate_hz
         self.reset(0)
 
     def reset(self, seed: int | None = 0) -> None:
@@ -78,15 +80,25 @@ class SimulatedFTSensor:
         if self._noise_i >= len(self._noise):
             self._noise = self._sigma * self._rng.standard_normal((512, 6))
             self._noise_i = 0
-        w = true_wrench + self._bias + self._noise[self._noise_i]
+        w = true_wrench + self._bias
+        w += self._noise[self._noise_i]  # in place on the new array: the same sum, one less
         self._noise_i += 1
-        oor = bool((np.abs(w) > self._range).any())
+        w0, w1, w2, w3, w4, w5 = w.tolist()
+        r0, r1, r2, r3, r4, r5 = self._range_list
+        oor = (
+            abs(w0) > r0
+            or abs(w1) > r1
+            or abs(w2) > r2
+            or abs(w3) > r3
+            or abs(w4) > r4
+            or abs(w5) > r5
+        )
         if oor:
             w = np.clip(w, -self._range, self._range)
         self._queue.append(WrenchSample(t, w, oor))
-        self._next_sample += 1.0 / self.config.rate_hz
+        self._next_sample += self._period
         if self._next_sample < t:
-            self._next_sample = t + 1.0 / self.config.rate_hz
+            self._next_sample = t + self._period
 
     def read(self, t: float) -> WrenchSample | None:
         """The newest sample delivered by time t (None before the first)."""

@@ -558,6 +558,9 @@ class ComanipController:
             self.reached_["carry"] = (float(d[0]), float(d[1]))
         elif step == "lower":
             self.reached_["lower"] = float(-d[2])
+            if self.params.table:
+                # how far the table was below the object when the lower started (m)
+                self.reached_["lower_to_table"] = float(self._step_start[2] - self._z_table)
         self.reached_[f"{step}_end"] = why
         self.events.append((t, f"comanip:{step}_end", why))
         nxt = STEPS[STEPS.index(step) + 1] if step != "lower" else "done"

@@ -191,6 +191,7 @@ class WalkerController:
             "guard_mode": 0.0, "guard_fault": 0.0,
             "dmp_m": nan, "dmp_m_dot": nan, "dmp_g": nan, "dmp_kappa": nan,
             "dmp_delta1": nan, "dmp_delta2": nan, "dmp_barrier": nan, "brake": 0.0,
+            "dmp_gait_s": nan, "dmp_sync_rate": nan,
         }  # fmt: skip
 
     def progress(self, q) -> float:
@@ -301,6 +302,8 @@ class WalkerController:
         sig["dmp_delta1"] = float(out.delta1)
         sig["dmp_delta2"] = float(out.delta2)
         sig["dmp_barrier"] = out.barrier
+        sig["dmp_gait_s"] = out.gait_s
+        sig["dmp_sync_rate"] = out.sync_rate
         v = out.m_dot if math.isfinite(out.m_dot) else 0.0
         if feed and out.delta1:
             v += vx  # "velocity" reading: the user's part added to the DMP's command
