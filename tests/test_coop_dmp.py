@@ -271,7 +271,7 @@ def test_phase_sync_rate_bounded_and_reset(model):
         o = ctrl.step(DT, 0.0, float(rng.normal(10, 15)), -10.0)
         assert abs(o.sync_rate) <= 0.2 + 1e-12 and math.isfinite(o.gait_s)
     ctrl.reset(0.0)
-    assert ctrl.sync_rate == 0.0 and ctrl.fade == 0.0 and not ctrl._buf
+    assert ctrl.sync_rate == 0.0 and ctrl.fade == 0.0 and ctrl._fit.covered == 0.0
 
 
 @pytest.mark.parametrize(

@@ -35,7 +35,6 @@ velocity is saturated at ``v_max``; the command is never NaN or inf.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -44,6 +43,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..validation import nonnegative, positive
 from .gait_model import GaitModel
+from .sliding_fit import SlidingHarmonicFit
 
 RELEASES = ("rest", "reset")
 
@@ -65,7 +65,8 @@ class PhaseSyncParams:
     force_floor : float
         Floor (N) of the force ripple's RMS in the normalisation of ``rho``
         (``rho = cov(f_x, v_r) / (rms(v_r) max(rms(f_x - mean), force_floor))``): below it the
-        correction is proportional to the ripple, so a synchronised walker is left alone.
+        correction is proportional to the ripple, so a synchronised walker is left alone; at
+        acquisition a gait component below it leaves the clock where it is (phase unobservable).
     window : float
         Length of the correlation window, in gait periods ``T_demo`` (the correction starts once
         the window is full).
@@ -285,12 +286,10 @@ class CooperativeDmp:
         self._sync_clear()
 
     def _sync_clear(self) -> None:
-        self._buf: deque[tuple[float, float, float, float]] = deque()
-        self._span = 0.0
-        self._clock = 0.0
+        ps = self.params.phase_sync
+        self._fit = SlidingHarmonicFit(ps.window * self._period)
         self._acquired = False
         self.sync_rate = 0.0
-        ps = self.params.phase_sync
         self.fade = 0.0 if (ps.enabled and ps.acquire) else 1.0
 
     def _sync_update(self, dt: float, f_x: float) -> float:
@@ -298,40 +297,31 @@ class CooperativeDmp:
 
         Over the last ``window`` gait periods ``f_x`` is fitted (least squares) by a quadratic
         in time (the slow part: the walk's mean push and the slow user-walker oscillation) plus
-        ``A cos(w s) + B sin(w s)`` on the DMP's clock ``s``; ``rho`` is the component of
-        ``(A, B)`` along the learned gait's velocity ripple divided by
-        ``max(|(A, B)|, force_floor)``, and ``u = clip(gain rho, +-max_rate)``.
+        ``A cos(w s) + B sin(w s)`` on the DMP's clock ``s`` (``sliding_fit``, O(1) per tick);
+        ``rho`` is the component of ``(A, B)`` along the learned gait's velocity ripple divided
+        by ``max(|(A, B)|, force_floor)``, and ``u = clip(gain rho, +-max_rate)``.
         """
         ps = self.params.phase_sync
-        a = self._omega * self.s
-        self._clock += dt
-        buf = self._buf
-        buf.append((dt, self._clock, f_x, a))
-        self._span += dt
-        span = ps.window * self._period
-        while len(buf) > 1 and self._span - buf[0][0] >= span - 1e-9:
-            self._span -= buf.popleft()[0]
-        if self._span < span - 1e-9:
+        fit = self._fit
+        fit.add(dt, f_x, self._omega * self.s)
+        if not fit.full:
             return 0.0
         if ps.acquire and self._acquired:
             self.fade = min(1.0, self.fade + dt / (ps.fade * self._period))
-        arr = np.asarray(buf)
-        tc = arr[:, 1] - 0.5 * (arr[0, 1] + arr[-1, 1])
-        tc = tc / max(float(np.max(np.abs(tc))), 1e-9)
-        ang = arr[:, 3]
-        reg = np.column_stack((np.ones_like(tc), tc, tc * tc, np.cos(ang), np.sin(ang)))
-        sw = np.sqrt(arr[:, 0])
-        coef, *_ = np.linalg.lstsq(reg * sw[:, None], arr[:, 2] * sw, rcond=None)
-        amp_c, amp_s = float(coef[3]), float(coef[4])
+        amp = fit.harmonic()
+        if amp is None:
+            return 0.0
+        amp_c, amp_s = amp
         rn = math.hypot(self._rip_c, self._rip_s)
         if not (rn > 0.0 and math.isfinite(amp_c) and math.isfinite(amp_s)):
             return 0.0
         inphase = (amp_c * self._rip_c + amp_s * self._rip_s) / rn
         if ps.acquire and not self._acquired:
-            # forcing still off: move the clock once by the phase error and start the fade-in
+            # forcing still off: move the clock once by the phase error and start the fade-in;
+            # a gait component weaker than force_floor leaves the phase unobservable: no move
             quad = (amp_s * self._rip_c - amp_c * self._rip_s) / rn
             err = math.atan2(inphase, -quad)
-            if math.isfinite(err):
+            if math.isfinite(err) and math.hypot(amp_c, amp_s) >= ps.force_floor:
                 self.s = (self.s + err / self._omega) % self._period
             self._acquired = True
             return 0.0
@@ -435,7 +425,7 @@ class CooperativeDmp:
         u = 0.0
         if delta1 and self.params.phase_sync.enabled:
             u = self._sync_update(dt, f_x)
-        elif not delta1 and self._buf:
+        elif not delta1 and self._fit.covered > 0.0:
             self._sync_clear()
         self.sync_rate = u
         if delta1:
