@@ -270,3 +270,8 @@ def test_dump_toml_nan_and_quoted_keys():
     text = dump_toml({"a.b": float("nan"), "with space": {"x": -math.inf}})
     back = tomllib.loads(text)
     assert math.isnan(back["a.b"]) and back["with space"] == {"x": -math.inf}
+
+
+def test_dump_toml_quotes_a_key_with_a_trailing_newline():
+    for mapping in ({"0\n": {}}, {"0\n": []}, {"a": {"b\n": 1}}):
+        assert tomllib.loads(dump_toml(mapping)) == mapping

@@ -286,7 +286,7 @@ def to_mapping(obj: Any) -> Any:
 
 
 # -- TOML writer -----------------------------------------------------------------------------
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
 def dump_toml(mapping: Mapping[str, Any]) -> str:
@@ -327,7 +327,7 @@ def _emit_table(table: Mapping[str, Any], path: list[str], lines: list[str]) -> 
 
 
 def _key(key: str) -> str:
-    return key if _BARE_KEY.match(key) else _string(key)
+    return key if _BARE_KEY.fullmatch(key) else _string(key)
 
 
 def _value(value: Any) -> str:
