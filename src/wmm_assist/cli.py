@@ -4,7 +4,7 @@ Errors the user can act on (a missing file, a bad column, a bad config value, to
 are :class:`~wmm_assist.errors.WmmAssistError`; :func:`main` prints them as one line
 ``error: ...`` on stderr and exits with the error's ``exit_code``. ``--debug`` shows the
 traceback instead. Nothing the user gave is overwritten, and an existing non-empty output
-directory or model file is refused unless ``--force``. See ``docs/parts/cli.md``.
+directory or model file is refused unless ``--force``. See ``docs/cli.md``.
 """
 
 from __future__ import annotations

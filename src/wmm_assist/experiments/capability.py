@@ -60,7 +60,7 @@ class CapabilityConfig:
     (both end points in docs/equations.md, force-capability section).
     ``k_n`` is 2.0, not the paper's 0.07: in this model's units 0.07 moves the base 3 cm in
     2 min; the gain only sets the time scale of the gradient flow, whose end point is the same
-    (docs/parts/capability.md). ``k_pose`` (1/s) is the pose feedback that bounds the
+    (docs/equations.md). ``k_pose`` (1/s) is the pose feedback that bounds the
     discretisation drift; ``limit_margin`` (rad) freezes a joint near its position limit.
 
     Optimisation: at most ``opt_duration`` s at ``control_hz``; converged when sigma rose by

@@ -81,7 +81,7 @@ class GaitParams:
         ``m_dot_ave (s + tau / beta_n)`` that eq 17 produces during steady walking, so the cloned
         gait is reproduced by the cooperative DMP. ``"final"``: the gait's final point (Sec. 5.2
         as printed); cloned under the moving attractor it distorts the gait and pushes the
-        walker backwards at each gait start (docs/parts/dmp.md).
+        walker backwards at each gait start (docs/equations.md).
     """
 
     dmp: DmpParams = field(default_factory=DmpParams)

@@ -99,7 +99,7 @@ class ControlParams:
     wheel_weight : float or None
         Diagonal of eq 6's ``W`` for the four wheel rates (the arm joints get 1). None (default):
         ``1 / r_w^2``, i.e. ``W = I_11`` with the wheels measured by their rim speed (m/s) and
-        the joints in rad/s (see docs/parts/comanip.md: with literal rad/s wheels the
+        the joints in rad/s (see docs/equations.md: with literal rad/s wheels the
         minimum-norm solution leaves a 1.6 m carry almost entirely to the arm).
     stop_time : float
         s; on a bad measurement the joint/wheel command ramps linearly to zero over this time.
@@ -863,7 +863,7 @@ class LearnParams:
         With the EM components' own widths (1) the components barely overlap in z, so eq 25
         is close to ``K_k (mu_k - z)`` near each centre: zero force at every centre, and the
         least squares of eq 26 leaves ~30 N RMS on a 50 N profile. Widened weights overlap and
-        the same eq 26 fits the demonstrated force to ~3-4 N RMS (docs/parts/comanip.md).
+        the same eq 26 fits the demonstrated force to ~3-4 N RMS (docs/equations.md).
     split : SplitParams
     stride : int
         Keep every ``stride``-th sample (100 Hz recordings: 1).
