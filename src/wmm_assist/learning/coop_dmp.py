@@ -63,9 +63,10 @@ class PhaseSyncParams:
     max_rate : float
         Largest relative change of the clock rate, ``|u| <= max_rate`` (0 < max_rate < 1).
     force_floor : float
-        Floor (N) of the force ripple's RMS in the normalisation of ``rho``
-        (``rho = cov(f_x, v_r) / (rms(v_r) max(rms(f_x - mean), force_floor))``): below it the
-        correction is proportional to the ripple, so a synchronised walker is left alone; at
+        Floor (N) of the push's gait-component amplitude in the normalisation of ``rho``
+        (``rho = (A, B) . r / (|r| max(|(A, B)|, force_floor))``, ``r`` the learned ripple's
+        fundamental): below it the correction is proportional to the component, so a
+        synchronised walker is left alone; at
         acquisition a gait component below it leaves the clock where it is (phase unobservable).
     window : float
         Length of the correlation window, in gait periods ``T_demo`` (the correction starts once
@@ -263,11 +264,6 @@ class CooperativeDmp:
         else:
             self._rip_c = self._rip_s = 0.0
         self.reset(0.0)
-
-    def ripple(self, s: float) -> float:
-        """Velocity ripple (m/s) of the learned gait at clock ``s`` (its fundamental, zero mean)."""
-        a = self._omega * s
-        return self._rip_c * math.cos(a) + self._rip_s * math.sin(a)
 
     def reset(self, m0: float = 0.0) -> None:
         """Start at rest at ``m0`` (m): ``g = m0``, switches off, emergency cleared."""

@@ -111,16 +111,10 @@ class WmmModel:
         sid = self._site.get(frame)
         if sid is None:
             sid = self._frame_id(frame)
-        # _load inlined: this is the controller's hot path
-        q = _checked_q(q)
-        self._qpos[:] = q
-        m, d = self.mj_model, self.mj_data
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, sid)
+        yaw = self._load(q)
+        mujoco.mj_jacSite(self.mj_model, self.mj_data, self._jacp, self._jacr, sid)
         # G(yaw) = R(yaw) F fills the top-left block of M. With F's rows r/4 [1, 1, 1, 1] and
         # r/4 [-1, 1, 1, -1], R F's first two rows are [a, b, b, a] and [-b, a, a, -b].
-        yaw = float(q[2])
         c, s = math.cos(yaw), math.sin(yaw)
         a = self._r4 * (c + s)
         b = self._r4 * (c - s)

@@ -308,9 +308,14 @@ class SimRobot:
 
     def tool_weight_wrench_world(self) -> np.ndarray:
         """The end-effector's own weight as a wrench at the sensor origin, world frame (6,)."""
+        fz, rx, ry = self._tool_weight()
+        return np.array([0.0, 0.0, fz, ry * fz, -rx * fz, 0.0])
+
+    def _tool_weight(self) -> tuple[float, float, float]:
+        """The end-effector's weight fz (N, world z) and its lever (rx, ry) (m) from the sensor."""
         fz = -GRAVITY * float(self.model.body_mass[self._tool_body])
         rx, ry, _ = (self._tool_xipos - self._sensor_xpos).tolist()
-        return np.array([0.0, 0.0, fz, ry * fz, -rx * fz, 0.0])
+        return fz, rx, ry
 
     def read(self) -> RobotState:
         d = self.data
@@ -324,8 +329,7 @@ class SimRobot:
             wr = sample.wrench
             f0, f1, f2 = R_s.dot(wr[:3]).tolist()
             t0, t1, t2 = R_s.dot(wr[3:]).tolist()
-            fz = -GRAVITY * float(self.model.body_mass[self._tool_body])
-            rx, ry, _ = (self._tool_xipos - self._sensor_xpos).tolist()
+            fz, rx, ry = self._tool_weight()
             ww = np.array((f0, f1, f2 - fz, t0 - ry * fz, t1 - -rx * fz, t2))
         vel6 = self._vel6
         mujoco.mj_objectVelocity(self.model, d, _SITE, self._tool_site, vel6, 0)
