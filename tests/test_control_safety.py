@@ -239,3 +239,23 @@ def test_limit_validation():
     for dt in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ParameterError, match="dt"):
             guard.step(dt, GOOD, 0.0, 0.0)
+
+
+def test_resume_on_the_tick_the_stop_ramp_ends_is_rate_limited():
+    """Found by the property test: a stale sample, the ramp ends on the next tick and the guard
+    resumes on that same tick; the first running command obeys the rate limit from the last
+    command sent, not from the ramp's zero."""
+    limits = SafetyLimits.walker(resume_after=1, stop_time=0.05)
+    guard = SafetyGuard(WalkerVac(), limits)
+    amax = np.array(limits.accel_max)
+    zero = (0.0, 0.0, 0.0, 0.0)
+    seq = [(zero, 0.0)] * 5 + [((0.0, 42.0, 0.0, 0.0), 0.0), (zero, 0.0625)]
+    seq += [(zero, 0.0)] * 3 + [((0.0, -42.0, 0.0, 0.0), 0.0)] + [(zero, 0.0)] * 5
+    prev = np.zeros(3)
+    for k, (w, age) in enumerate(seq):
+        now = k * DT
+        c = guard.step(DT, w, now, now - age)
+        v = np.array(c.velocity)
+        if c.mode is Mode.RUNNING:
+            assert np.all(np.abs(v - prev) <= amax * DT + 1e-12)
+        prev = v

@@ -286,6 +286,7 @@ class SafetyGuard:
             return None
 
     def _stopping(self, dt: float, wrench, fault: Fault) -> Command:
+        emitted = self._prev  # the command of the previous tick
         if fault is _OK:
             self._good += 1
         else:
@@ -306,6 +307,8 @@ class SafetyGuard:
                 self._mode = _RUNNING
                 self._reason = _OK
                 self._rearmed = False
+                # rate-limit from what was last sent (the ramp may have ended on this very tick)
+                self._prev = emitted
                 out = self._limited(dt, self.controller.step(dt, wrench))
                 if out is not None:
                     self._prev = out
