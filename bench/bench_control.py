@@ -12,15 +12,8 @@ import math
 import numpy as np
 
 from harness import Case
-from wmm_assist.control import (
-    Admittance,
-    AdmittanceParams,
-    OrientationHold,
-    SafetyGuard,
-    SafetyLimits,
-    WalkerVac,
-    so3_exp,
-)
+from wmm_assist.control import Admittance, AdmittanceParams, OrientationHold, WalkerVac, so3_exp
+from wmm_assist.safety import SafetyGuard, SafetyLimits
 
 DT = 0.01
 

@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from harness import Case
-from wmm_assist.learning.gmm import GMMParams, fit_gmm
-from wmm_assist.learning.gmr import GMR
-from wmm_assist.learning.impedance import fit_stiffness
+from wmm_assist.learning.mixture.gmm import GMMParams, fit_gmm
+from wmm_assist.learning.mixture.gmr import GMR
+from wmm_assist.learning.mixture.springs import fit_stiffness
 
 N_DEMOS, N_PER_DEMO, K = 4, 500, 12
 TOL, MAX_ITER, REG, SEED = 1e-3, 100, 1e-6, 0

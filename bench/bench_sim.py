@@ -11,12 +11,12 @@ import time
 import mujoco
 
 from harness import Case
+from wmm_assist.backends.sim.robot import SimRobot
+from wmm_assist.backends.sim.runner import Contact, Simulation
 from wmm_assist.robot import presets
-from wmm_assist.sim.robot_iface import SimRobot
-from wmm_assist.sim.runner import Contact, Simulation
+from wmm_assist.sim.people.walker_user import WalkerUser
 from wmm_assist.sim.scene import Scene, SceneConfig
-from wmm_assist.sim.walker_user import WalkerUser
-from wmm_assist.tasks.walker import WalkerController
+from wmm_assist.skills.walker import WalkerController
 
 SIM_SECONDS = 10.0
 

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 from wmm_assist.robot import WmmModel
 from wmm_assist.robot.capability import (
     PAPER_W_TAU,

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from wmm_assist import __version__, cli
-from wmm_assist.errors import LearningError
+from wmm_assist.core.errors import LearningError
 from wmm_assist.experiments import registry
 from wmm_assist.io.config import from_mapping, to_mapping
 from wmm_assist.io.recording import Recording
@@ -29,7 +29,7 @@ import json, math, struct, zlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 from wmm_assist.experiments.base import ExperimentResult, Headline, write_outputs
 from wmm_assist.io.recording import Recording
 
@@ -283,7 +283,7 @@ def test_reproduce_writes_report_and_continues_past_failures(fake, capsys, tmp_p
 
 def test_debug_shows_the_exception(fake, tmp_path):
     (tmp_path / "bad.toml").write_text("gain = -1.0\n")
-    from wmm_assist.errors import ConfigError
+    from wmm_assist.core.errors import ConfigError
 
     with pytest.raises(ConfigError):
         cli.main(["--debug", "run", "fake", "--config", "bad.toml"])
@@ -315,10 +315,10 @@ def tasks(monkeypatch):
             raise LearningError("too few gaits: found 1 complete gait, need at least 2")
         return FakeModel(float(sum(len(r) for r in recs)))
 
-    walker = types.ModuleType("wmm_assist.tasks.walker")
+    walker = types.ModuleType("wmm_assist.skills.walker")
     walker.learn_from_recordings = learn_from_recordings
     walker.MODEL_CLASS = FakeModel
-    monkeypatch.setitem(sys.modules, "wmm_assist.tasks.walker", walker)
+    monkeypatch.setitem(sys.modules, "wmm_assist.skills.walker", walker)
     return seen
 
 

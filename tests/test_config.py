@@ -13,9 +13,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ConfigError, ParameterError
+from wmm_assist.core.errors import ConfigError, ParameterError
+from wmm_assist.core.validation import finite_array, in_range, positive, positive_int
 from wmm_assist.io.config import dump_toml, from_mapping, load_config, to_mapping
-from wmm_assist.validation import finite_array, in_range, positive, positive_int
 
 
 class Mode(enum.Enum):

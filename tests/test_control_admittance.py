@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import cont2discrete
 
 from wmm_assist.control import Admittance, AdmittanceParams, zoh_matrices
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 
 
 def analytic_step(lam, ups, gam, force, t):

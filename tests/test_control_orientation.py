@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from wmm_assist.control import OrientationHold, OrientationHoldParams, so3_exp, so3_log
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 
 seeds = st.integers(0, 2**32 - 1)
 

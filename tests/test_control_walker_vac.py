@@ -10,14 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from wmm_assist.control import (
-    AXIA80_WALKER_RANGE,
-    CouplingAxis,
-    VacAxis,
-    WalkerVac,
-    WalkerVacParams,
-)
-from wmm_assist.errors import ParameterError
+from wmm_assist.control import CouplingAxis, VacAxis, WalkerVac, WalkerVacParams
+from wmm_assist.core.errors import ParameterError
+from wmm_assist.safety import AXIA80_WALKER_RANGE
 
 DT = 0.01
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from wmm_assist.learning.dmp.cooperative import CoopDmpParams, CooperativeDmp
+from wmm_assist.learning.dmp.gait import learn_gait, segment_gaits
 
-from wmm_assist.errors import ParameterError
-from wmm_assist.learning.coop_dmp import CoopDmpParams, CooperativeDmp
-from wmm_assist.learning.gait import learn_gait, segment_gaits
+from wmm_assist.core.errors import ParameterError
 
 T = 2.25
 DT = 0.01
@@ -201,7 +201,7 @@ def test_gait_start_places_the_attractor_lead(model):
 
 # --- gait phase synchronisation (PhaseSyncParams) ---------------------------------------------
 
-from wmm_assist.learning.coop_dmp import PhaseSyncParams  # noqa: E402
+from wmm_assist.learning.dmp.cooperative import PhaseSyncParams  # noqa: E402
 
 
 def _spring_user_loop(ctrl, offset, seconds=40.0, k=300.0, c=30.0, amp=0.3):

@@ -6,9 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from wmm_assist.errors import LearningError, ParameterError
-from wmm_assist.learning.dmp import (
+from wmm_assist.learning.dmp.dmp import (
     Dmp,
     DmpParams,
     default_basis,
@@ -17,6 +15,8 @@ from wmm_assist.learning.dmp import (
     gradient,
     phase,
 )
+
+from wmm_assist.core.errors import LearningError, ParameterError
 
 T_DEMO = 2.25
 

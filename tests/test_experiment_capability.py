@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 from wmm_assist.experiments import registry
 from wmm_assist.experiments.capability import (
     HEADLINES,

@@ -55,7 +55,7 @@ def test_outputs_and_metric_keys(result):
 
 
 def test_config_validation():
-    from wmm_assist.errors import ParameterError
+    from wmm_assist.core.errors import ParameterError
 
     with pytest.raises(ParameterError, match="weight_shares"):
         ComanipConfig(masses=(1.0, 3.0), weight_shares=(0.5,))
@@ -74,7 +74,7 @@ def test_force_mae_compares_at_the_displacement_from_the_step_start():
     position-aligned MAE is ~0. Re-zeroing at the onset (4.8 mm) would cost several N here,
     because the force changes steeply at the start of the step."""
     from wmm_assist.io.recording import Recording
-    from wmm_assist.tasks.comanip import StepSplit
+    from wmm_assist.skills.comanip import StepSplit
 
     def f_lift(z):  # N, steep at the start (like the demonstrator's force)
         return 20.0 + 30.0 * (1.0 - np.exp(-z / 0.01))

@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
+from wmm_assist.learning.dmp.gait_model import GaitModel
 
 from wmm_assist.experiments import walker_coupling, walker_dmp, walker_emergency
 from wmm_assist.experiments.base import Headline
 from wmm_assist.io.config import from_mapping, to_mapping
-from wmm_assist.learning.gait_model import GaitModel
 
 
 @pytest.fixture(scope="module")
@@ -170,7 +170,7 @@ def test_configs_validate_and_round_trip():
 
 
 def test_phase_sweep_config_is_validated():
-    from wmm_assist.errors import ParameterError
+    from wmm_assist.core.errors import ParameterError
 
     with pytest.raises(ParameterError, match="phase_sweep"):
         walker_dmp.DmpConfig(phase_sweep=(0.5, 1.2))

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import LearningError, ModelFileError, ParameterError
-from wmm_assist.learning.gmm import (
+from wmm_assist.core.errors import LearningError, ModelFileError, ParameterError
+from wmm_assist.learning.mixture.gmm import (
     GaussianMixture,
     GMMParams,
     fit_gmm,

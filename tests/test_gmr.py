@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ModelFileError, ParameterError
-from wmm_assist.learning.gmm import GaussianMixture, GMMParams, fit_gmm
-from wmm_assist.learning.gmr import GMR
+from wmm_assist.core.errors import ModelFileError, ParameterError
+from wmm_assist.learning.mixture.gmm import GaussianMixture, GMMParams, fit_gmm
+from wmm_assist.learning.mixture.gmr import GMR
 
 
 def random_mixture(k=12, d=4, seed=0) -> GaussianMixture:

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import LearningError, ModelFileError, ParameterError
-from wmm_assist.learning.gmm import GaussianMixture, GMMParams, fit_gmm
-from wmm_assist.learning.impedance import (
+from wmm_assist.core.errors import LearningError, ModelFileError, ParameterError
+from wmm_assist.learning.mixture.gmm import GaussianMixture, GMMParams, fit_gmm
+from wmm_assist.learning.mixture.springs import (
     StiffnessParams,
     VirtualSpringModel,
     fit_stiffness,

@@ -5,10 +5,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ParameterError
-from wmm_assist.sim.cocarrier import CoCarrier, CoCarrierParams
-from wmm_assist.sim.comanip_plan import ComanipTaskParams, TaskPlan
-from wmm_assist.sim.demonstrator import Demonstrator, DemonstratorParams
+from wmm_assist.core.errors import ParameterError
+from wmm_assist.sim.people.cocarrier import CoCarrier, CoCarrierParams
+from wmm_assist.sim.people.comanip_plan import ComanipTaskParams, TaskPlan
+from wmm_assist.sim.people.demonstrator import Demonstrator, DemonstratorParams
 
 G = 9.81
 LAMBDA = np.array([100.0, 100.0, 200.0])

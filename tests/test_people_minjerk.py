@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ParameterError
-from wmm_assist.sim.minjerk import min_jerk_unit, minimum_jerk
+from wmm_assist.core.errors import ParameterError
+from wmm_assist.sim.people.minjerk import min_jerk_unit, minimum_jerk
 
 reals = st.floats(-5.0, 5.0, allow_nan=False)
 durations = st.floats(0.1, 20.0, allow_nan=False)

@@ -2,8 +2,8 @@
 
 import pytest
 
-from wmm_assist.errors import ConfigError, ParameterError
-from wmm_assist.sim.timeline import Event, Timeline
+from wmm_assist.core.errors import ConfigError, ParameterError
+from wmm_assist.sim.people.timeline import Event, Timeline
 
 
 def test_from_dicts_sorts_and_fills_defaults():

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ParameterError
-from wmm_assist.sim.person import PointState
-from wmm_assist.sim.walker_user import WalkerUser, WalkerUserParams
+from wmm_assist.core.errors import ParameterError
+from wmm_assist.sim.people.person import PointState
+from wmm_assist.sim.people.walker_user import WalkerUser, WalkerUserParams
 
 V_BAR, T_GAIT = 0.1741, 2.25
 HANDLE_Z = 0.9

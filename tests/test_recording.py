@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import RecordingError
+from wmm_assist.core.errors import RecordingError
 from wmm_assist.io.recording import (
     Recording,
     RecordingBuilder,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wmm_assist.errors import RecordingError
+from wmm_assist.core.errors import RecordingError
 from wmm_assist.io.recording import Recording
 from wmm_assist.io.schema import (
     COMANIP_REQUIRED,

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 from wmm_assist.robot import WeightedPinv, WmmModel, base_only_weights
 from wmm_assist.robot.ik import rotation_error
 

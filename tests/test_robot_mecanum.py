@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from wmm_assist.errors import ParameterError
+from wmm_assist.core.errors import ParameterError
 from wmm_assist.robot import MecanumKinematics
 
 K = MecanumKinematics()

@@ -8,7 +8,7 @@ from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
-from wmm_assist.errors import ParameterError, RecordingError
+from wmm_assist.core.errors import ParameterError, RecordingError
 from wmm_assist.io.recording import load_recording
 from wmm_assist.io.rosbag_import import GEN3_JOINT_NAMES, import_bag
 

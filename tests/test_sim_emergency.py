@@ -4,9 +4,11 @@ limit only while the command slows the wheels down."""
 import numpy as np
 import pytest
 
-from wmm_assist.errors import ParameterError
+from wmm_assist.backends.sim.robot import SimRobot
+from wmm_assist.core.errors import ParameterError
+from wmm_assist.core.types import Command
 from wmm_assist.robot import presets
-from wmm_assist.sim.robot_iface import EMERGENCY_DECEL, Command, SimRobot
+from wmm_assist.safety.limits import EMERGENCY_DECEL
 from wmm_assist.sim.scene import Scene, SceneConfig
 
 

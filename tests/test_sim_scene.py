@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
+from wmm_assist.backends.sim.robot import SimRobot
+from wmm_assist.backends.sim.runner import Contact, Simulation
+from wmm_assist.core.types import Command
 from wmm_assist.io.recording import Recording
 from wmm_assist.robot import presets
 from wmm_assist.robot.mecanum import MecanumKinematics
-from wmm_assist.sim.person import PersonOutput
-from wmm_assist.sim.robot_iface import Command, SimRobot
-from wmm_assist.sim.runner import Contact, Simulation
+from wmm_assist.sim.people.person import PersonOutput
 from wmm_assist.sim.scene import ObjectConfig, Scene, SceneConfig
 from wmm_assist.sim.sensor import SensorConfig, SimulatedFTSensor
 
@@ -96,7 +97,7 @@ class Pusher:
         self.rng = np.random.default_rng(seed)
 
     def step(self, t, dt, state):
-        from wmm_assist.sim.person import PersonOutput
+        from wmm_assist.sim.people.person import PersonOutput
 
         return PersonOutput(self.f + self.rng.normal(0, 1.0, 3), {"x": float(state.position[0])})
 

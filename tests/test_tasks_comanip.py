@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wmm_assist.errors import ModelFileError, ParameterError, RecordingError
+from wmm_assist.core.errors import ModelFileError, ParameterError, RecordingError
+from wmm_assist.core.types import RobotState
 from wmm_assist.io.recording import Recording
 from wmm_assist.robot.model import WmmModel
 from wmm_assist.robot.presets import COMANIP_ARM_Q, q_full
-from wmm_assist.sim.comanip_plan import ComanipTaskParams, TaskPlan
-from wmm_assist.sim.robot_iface import RobotState
-from wmm_assist.tasks.comanip import (
+from wmm_assist.sim.people.comanip_plan import ComanipTaskParams, TaskPlan
+from wmm_assist.skills.comanip import (
     STEPS,
     ComanipController,
     ControlParams,

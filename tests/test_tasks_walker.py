@@ -5,13 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from wmm_assist.errors import ParameterError, RecordingError
+from wmm_assist.core.errors import ParameterError, RecordingError
+from wmm_assist.core.types import RobotState, WrenchSample
 from wmm_assist.io.recording import Recording
 from wmm_assist.robot import presets
 from wmm_assist.robot.model import WmmModel
-from wmm_assist.sim.robot_iface import RobotState
-from wmm_assist.sim.sensor import WrenchSample
-from wmm_assist.tasks.walker import WalkerController, WalkerDmpOptions, learn_from_recordings
+from wmm_assist.skills.walker import WalkerController, WalkerDmpOptions, learn_from_recordings
 
 MODEL = WmmModel(end_effector="walker")
 

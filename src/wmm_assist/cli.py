@@ -1,7 +1,7 @@
 """The ``wmm-assist`` command: run the experiments, reproduce the paper, learn and simulate models.
 
 Errors the user can act on (a missing file, a bad column, a bad config value, too few gaits...)
-are :class:`~wmm_assist.errors.WmmAssistError`; :func:`main` prints them as one line
+are :class:`~wmm_assist.core.errors.WmmAssistError`; :func:`main` prints them as one line
 ``error: ...`` on stderr and exits with the error's ``exit_code``. ``--debug`` shows the
 traceback instead. Nothing the user gave is overwritten, and an existing non-empty output
 directory or model file is refused unless ``--force``. See ``docs/cli.md``.
@@ -30,7 +30,7 @@ from rich.table import Table
 from rich.text import Text
 
 from . import __version__
-from .errors import ModelFileError, ParameterError, WmmAssistError
+from .core.errors import ModelFileError, ParameterError, WmmAssistError
 from .experiments import registry
 
 # -- errors of the command line itself ------------------------------------------------------
@@ -551,7 +551,7 @@ def config_check(
 
 # -- learn -----------------------------------------------------------------------------------
 def _task_module(task: str, attr: str) -> Any:
-    path = f"wmm_assist.tasks.{task}"
+    path = f"wmm_assist.skills.{task}"
     try:
         module = importlib.import_module(path)
     except ModuleNotFoundError as exc:

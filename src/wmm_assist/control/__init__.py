@@ -3,7 +3,6 @@
 - :mod:`.admittance`: classical admittance, eq 3, exact zero-order-hold discretisation.
 - :mod:`.walker_vac`: walker variable admittance, eqs 4-5, with vertical coupling.
 - :mod:`.orientation`: PD orientation hold (log-map error), Sec. 7.1.
-- :mod:`.safety`: input guard (NaN / inf / range / staleness -> controlled stop, limits).
 
 Controllers follow one pattern: built from a frozen, validated parameter dataclass;
 ``reset()``; ``step(dt, measurement) -> command``. The admittance controllers take and return
@@ -14,30 +13,14 @@ the named frame, z up (leaning on walker handles gives f_z < 0).
 
 from .admittance import Admittance, AdmittanceParams, zoh_matrices
 from .orientation import OrientationHold, OrientationHoldParams, check_rotation, so3_exp, so3_log
-from .safety import (
-    AXIA80_RANGE,
-    AXIA80_WALKER_RANGE,
-    Command,
-    Fault,
-    Mode,
-    SafetyGuard,
-    SafetyLimits,
-)
 from .walker_vac import CouplingAxis, VacAxis, WalkerVac, WalkerVacParams
 
 __all__ = [
-    "AXIA80_RANGE",
-    "AXIA80_WALKER_RANGE",
     "Admittance",
     "AdmittanceParams",
-    "Command",
     "CouplingAxis",
-    "Fault",
-    "Mode",
     "OrientationHold",
     "OrientationHoldParams",
-    "SafetyGuard",
-    "SafetyLimits",
     "VacAxis",
     "WalkerVac",
     "WalkerVacParams",

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from ..errors import ParameterError
-from ..validation import nonnegative, positive
+from ..core.errors import ParameterError
+from ..core.validation import nonnegative, positive
 
 _CACHE_SIZE = 16
 

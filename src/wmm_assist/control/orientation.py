@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import finite_array, nonnegative, positive
+from ..core.errors import ParameterError
+from ..core.validation import finite_array, nonnegative, positive
 
 _ORTHO_TOL = 1e-6
 

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import nonnegative, positive
+from ..core.errors import ParameterError
+from ..core.validation import nonnegative, positive
 
 LOAD_MODES = ("downward", "magnitude")
 

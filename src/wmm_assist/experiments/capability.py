@@ -23,7 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..backends.sim.robot import SimRobot
+from ..backends.sim.runner import Rates, Simulation
+from ..core.errors import ParameterError
+from ..core.types import Command, RobotState
+from ..core.validation import finite_array, in_range, nonnegative, positive
 from ..io.recording import Recording
 from ..robot.capability import (
     PAPER_W_TAU,
@@ -39,10 +43,7 @@ from ..robot.capability import (
 from ..robot.model import WmmModel
 from ..robot.presets import COMANIP_ARM_Q, q_full
 from ..robot.spec import ARM_JOINT_NAMES, RobotSpec
-from ..sim.robot_iface import Command, RobotState, SimRobot
-from ..sim.runner import Rates, Simulation
 from ..sim.scene import Scene, SceneConfig
-from ..validation import finite_array, in_range, nonnegative, positive
 from .base import ExperimentResult, Headline, Progress, write_outputs
 
 NAME = "capability"

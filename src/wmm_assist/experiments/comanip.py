@@ -15,17 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..backends.sim.robot import SimRobot
+from ..backends.sim.runner import Contact, Simulation
+from ..core.errors import ParameterError
+from ..core.validation import finite_array, in_range, positive, positive_int
 from ..io.recording import Recording
 from ..robot.model import WmmModel
 from ..robot.presets import COMANIP_ARM_Q, q_full
-from ..sim.cocarrier import CoCarrier, CoCarrierParams
-from ..sim.comanip_plan import ComanipTaskParams, TaskPlan
-from ..sim.demonstrator import Demonstrator, DemonstratorParams
-from ..sim.robot_iface import SimRobot
-from ..sim.runner import Contact, Simulation
+from ..sim.people.cocarrier import CoCarrier, CoCarrierParams
+from ..sim.people.comanip_plan import ComanipTaskParams, TaskPlan
+from ..sim.people.demonstrator import Demonstrator, DemonstratorParams
 from ..sim.scene import ObjectConfig, Scene, SceneConfig
-from ..tasks.comanip import (
+from ..skills.comanip import (
     STEPS,
     ComanipController,
     ComanipModel,
@@ -34,7 +35,6 @@ from ..tasks.comanip import (
     ReproductionParams,
     split_demonstration,
 )
-from ..validation import finite_array, in_range, positive, positive_int
 from .base import ExperimentResult, Headline, Progress, write_outputs
 
 __all__ = ["CONFIG_CLASS", "HEADLINES", "ComanipConfig", "run", "simulate_model"]
@@ -519,7 +519,7 @@ def run(config: ComanipConfig | None = None, out_dir: Path | str = "out/comanip"
 
 
 def _learn(demos, lp: LearnParams) -> ComanipModel:
-    from ..tasks.comanip import learn_from_recordings
+    from ..skills.comanip import learn_from_recordings
 
     return learn_from_recordings(demos, lp)
 

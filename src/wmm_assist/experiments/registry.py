@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
-from ..errors import ParameterError, WmmAssistError
+from ..core.errors import ParameterError, WmmAssistError
 from .base import Headline
 
 #: Command-line name -> module path, in the order ``wmm-assist reproduce`` runs them.

@@ -1,7 +1,7 @@
 """Shared pieces of the walker experiments (Figs 6-11): the lab, one run, and the signal metrics.
 
 All runs use the MuJoCo walker scene, the walker arm pose ``WALKER_ARM_Q`` with the base at the
-origin, heading +x, and one :class:`~wmm_assist.sim.walker_user.WalkerUser` holding both
+origin, heading +x, and one :class:`~wmm_assist.sim.people.walker_user.WalkerUser` holding both
 handles. Speeds and positions are the base's, along world x (the walking direction).
 """
 
@@ -12,14 +12,14 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..backends.sim.robot import SimRobot
+from ..backends.sim.runner import Contact, Simulation
 from ..io.recording import Recording
 from ..robot import presets
 from ..robot.model import WmmModel
-from ..sim.robot_iface import SimRobot
-from ..sim.runner import Contact, Simulation
+from ..sim.people.walker_user import WalkerUser, WalkerUserParams
 from ..sim.scene import Scene, SceneConfig
-from ..sim.walker_user import WalkerUser, WalkerUserParams
-from ..tasks.walker import WalkerController
+from ..skills.walker import WalkerController
 
 #: Base speed (m/s) below which the walker counts as standing still.
 STILL_SPEED = 0.01

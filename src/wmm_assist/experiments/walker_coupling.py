@@ -15,11 +15,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..control.walker_vac import WalkerVacParams
-from ..errors import ParameterError
+from ..core.errors import ParameterError
+from ..core.validation import positive
 from ..io.config import to_mapping
 from ..report import figures_walker as figs
-from ..sim.walker_user import WalkerUserParams
-from ..validation import positive
+from ..sim.people.walker_user import WalkerUserParams
 from .base import ExperimentResult, Headline, Progress, write_outputs
 from .walker_common import WalkerLab, arm_rates_max, sub_progress, window_speed
 

@@ -27,15 +27,15 @@ import numpy as np
 from scipy import signal
 
 from ..control.walker_vac import WalkerVacParams
-from ..errors import ParameterError
+from ..core.errors import ParameterError
+from ..core.validation import positive
 from ..io.config import to_mapping
-from ..learning.coop_dmp import CoopDmpParams, PhaseSyncParams
-from ..learning.gait import GaitParams
-from ..learning.gait_model import GaitModel
+from ..learning.dmp.cooperative import CoopDmpParams, PhaseSyncParams
+from ..learning.dmp.gait import GaitParams
+from ..learning.dmp.gait_model import GaitModel
 from ..report import figures_walker as figs
-from ..sim.walker_user import WalkerUserParams
-from ..tasks.walker import WalkerDmpOptions, learn_from_recordings
-from ..validation import positive
+from ..sim.people.walker_user import WalkerUserParams
+from ..skills.walker import WalkerDmpOptions, learn_from_recordings
 from .base import ExperimentResult, Headline, Progress, write_outputs
 from .walker_common import WalkerLab, arm_rates_max, effort, reduction, sub_progress
 

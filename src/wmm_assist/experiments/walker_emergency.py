@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..backends.sim.robot import SimRobot
+from ..core.errors import ParameterError
+from ..core.validation import positive
 from ..io.config import to_mapping
 from ..report import figures_walker as figs
-from ..sim.robot_iface import SimRobot
-from ..validation import positive
 from .base import ExperimentResult, Headline, Progress, write_outputs
 from .walker_common import STILL_SPEED, WalkerLab, arm_rates_max, first_time, sub_progress
 from .walker_dmp import DmpConfig, learn

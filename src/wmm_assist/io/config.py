@@ -8,7 +8,7 @@
 - :func:`to_mapping` turns a dataclass back into plain dicts, lists and numbers, and
   :func:`dump_toml` writes such a dict as TOML that loads back to the same values.
 
-Every error is a :class:`~wmm_assist.errors.ConfigError` whose ``name`` is the dotted key.
+Every error is a :class:`~wmm_assist.core.errors.ConfigError` whose ``name`` is the dotted key.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ParameterError
+from ..core.errors import ConfigError, ParameterError
 
 _SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml"}
 

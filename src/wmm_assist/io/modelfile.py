@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ModelFileError
+from ..core.errors import ModelFileError
 
 FORMAT = "wmm-assist-model"
 _HEADER = "__header__"

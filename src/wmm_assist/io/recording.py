@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import RecordingError
+from ..core.errors import RecordingError
 from .schema import SCHEMA_UNITS, _list
 
 FORMAT = "wmm-assist-recording"

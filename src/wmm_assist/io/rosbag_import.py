@@ -24,7 +24,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import ParameterError, RecordingError
+from ..core.errors import ParameterError, RecordingError
 from .recording import Recording
 
 WRENCH = "geometry_msgs/msg/WrenchStamped"

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import RecordingError
+from ..core.errors import RecordingError
 
 if TYPE_CHECKING:
     from .recording import Recording

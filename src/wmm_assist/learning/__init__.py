@@ -1,9 +1,17 @@
 """Learning from demonstration: DMPs and gait learning (eqs 10-22, Algorithms 1-2), GMM by EM
 (eqs 23-24), virtual-spring stiffness (eqs 25-26) and GMR (eq 27)."""
 
-from .coop_dmp import CoopDmpOutput, CoopDmpParams, CooperativeDmp
-from .dmp import Dmp, DmpParams, default_basis, design_matrix, fit_weights, forcing_targets, phase
-from .gait import (
+from .dmp.cooperative import CoopDmpOutput, CoopDmpParams, CooperativeDmp
+from .dmp.dmp import (
+    Dmp,
+    DmpParams,
+    default_basis,
+    design_matrix,
+    fit_weights,
+    forcing_targets,
+    phase,
+)
+from .dmp.gait import (
     GaitParams,
     GaitSegmentation,
     SegmentParams,
@@ -11,10 +19,10 @@ from .gait import (
     learn_gait,
     segment_gaits,
 )
-from .gait_model import GaitModel
-from .gmm import GaussianMixture, GMMParams, fit_gmm, kmeans, select_n_components
-from .gmr import GMR, MarginalWeights
-from .impedance import StiffnessParams, VirtualSpringModel, fit_stiffness, spring_features
+from .dmp.gait_model import GaitModel
+from .mixture.gmm import GaussianMixture, GMMParams, fit_gmm, kmeans, select_n_components
+from .mixture.gmr import GMR, MarginalWeights
+from .mixture.springs import StiffnessParams, VirtualSpringModel, fit_stiffness, spring_features
 
 __all__ = [
     "CoopDmpOutput",

@@ -15,8 +15,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
-from ..learning.gmm import GaussianMixture  # noqa: E402
-from ..tasks.comanip import STEPS, step_data  # noqa: E402
+from ..learning.mixture.gmm import GaussianMixture  # noqa: E402
+from ..skills.comanip import STEPS, step_data  # noqa: E402
 
 _STEP_COLORS = {"lift": "tab:green", "carry": "tab:blue", "lower": "tab:orange"}
 

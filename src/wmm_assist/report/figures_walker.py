@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..io.recording import Recording  # noqa: E402
-from ..learning.gait import segment_gaits  # noqa: E402
-from ..learning.gait_model import GaitModel  # noqa: E402
+from ..learning.dmp.gait import segment_gaits  # noqa: E402
+from ..learning.dmp.gait_model import GaitModel  # noqa: E402
 
 DPI = 120
 

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import finite_array, in_range, nonnegative, positive
+from ..core.errors import ParameterError
+from ..core.validation import finite_array, in_range, nonnegative, positive
 from .ik import rotation_error
 from .model import N_Q, N_V, WmmModel
 from .pinv import WeightedPinv

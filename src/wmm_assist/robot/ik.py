@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import finite_array
+from ..core.errors import ParameterError
+from ..core.validation import finite_array
 from .model import WmmModel
 
 

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import finite_array
+from ..core.errors import ParameterError
+from ..core.validation import finite_array
 from .spec import MecanumBase
 
 

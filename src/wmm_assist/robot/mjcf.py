@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 
-from ..errors import ParameterError
+from ..core.errors import ParameterError
 from .spec import (
     END_EFFECTORS,
     FLANGE_ROLL,

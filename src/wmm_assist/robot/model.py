@@ -15,8 +15,8 @@ import struct
 import mujoco
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import finite_array
+from ..core.errors import ParameterError
+from ..core.validation import finite_array
 from .mecanum import MecanumKinematics
 from .mjcf import robot_mjcf
 from .spec import ARM_JOINT_NAMES, RobotSpec

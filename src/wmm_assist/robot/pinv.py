@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..validation import finite_array, nonnegative
+from ..core.errors import ParameterError
+from ..core.validation import finite_array, nonnegative
 
 
 class WeightedPinv:
@@ -138,7 +138,7 @@ def rim_speed_weights(wheel_radius: float, n_wheels: int = 4, n_arm: int = 7) ->
     literal W = I in rad/s, a metre of base travel costs 1/r = 13 times more than a radian of
     arm motion, and the minimum-norm solution leaves the base almost still.
     """
-    from ..validation import positive
+    from ..core.validation import positive
 
     r = positive("wheel_radius", wheel_radius)
     return np.diag(np.concatenate((np.full(n_wheels, 1.0 / (r * r)), np.ones(n_arm))))

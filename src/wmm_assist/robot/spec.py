@@ -226,11 +226,11 @@ class RobotSpec:
     torque_limits: tuple[float, ...] = ARM_TORQUE_LIMITS
 
     def __post_init__(self):
-        from ..validation import finite_array
+        from ..core.validation import finite_array
 
         t = finite_array("torque_limits", self.torque_limits, (7,))
         if np.any(t <= 0):
-            from ..errors import ParameterError
+            from ..core.errors import ParameterError
 
             raise ParameterError("torque_limits", self.torque_limits, "7 numbers > 0 (Nm)")
 

@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from ..errors import ParameterError
+from ..core.errors import ParameterError
+from ..core.validation import in_range, nonnegative
 from ..robot.mjcf import _fmt, robot_mjcf_tree, to_xml
 from ..robot.spec import END_EFFECTORS, RobotSpec
-from ..validation import in_range, nonnegative
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 MuJoCo's force/torque sensors report the wrench the parent body exerts on the tool side. The
 project's convention is the wrench the environment (a person, a payload) applies *to the robot*,
 so the reading is negated. It stays in the sensor frame (site ``ft_sensor``), like the real
-sensor's output; :mod:`wmm_assist.sim.robot_iface` rotates it and removes the tool's own weight.
+sensor's output; :mod:`wmm_assist.backends.sim.robot` rotates it and removes the tool's own weight.
 
 Defaults: noise sigma 0.2 N / 0.05 Nm (the third-party Axia80 simulation model named in
 ``robot/spec.py``), rate 100 Hz (one sample per control tick), latency 2 ms (OURS, typical of Ethernet F/T sensors); ranges
@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.types import WrenchSample
+from ..core.validation import finite_array, nonnegative, positive
 from ..robot.spec import ForceTorqueSensor
-from ..validation import finite_array, nonnegative, positive
 
 
 @dataclass(frozen=True)
@@ -37,16 +38,6 @@ class SensorConfig:
         nonnegative("sensor.force_noise_N", self.force_noise_N)
         nonnegative("sensor.torque_noise_Nm", self.torque_noise_Nm)
         finite_array("sensor.bias", self.bias, (6,))
-
-
-@dataclass
-class WrenchSample:
-    """One sensor output: time stamp (s) of the measurement, wrench (6,) in the sensor frame
-    [f (N), tau (Nm)], and whether the sensor flagged it out of range."""
-
-    stamp: float
-    wrench: np.ndarray
-    out_of_range: bool = False
 
 
 @dataclass

@@ -1,0 +1,1 @@
+"""Robots behind the :class:`wmm_assist.core.types.Robot` protocol: ``sim`` (the MuJoCo lab)."""

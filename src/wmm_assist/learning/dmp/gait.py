@@ -1,0 +1,348 @@
+"""Gait segmentation and Algorithm 1 (learning one walking gait with a DMP).
+
+The paper cut its recordings into gaits by hand (Algorithm 1, step 2). Here the cut is automatic:
+the gait period comes from the autocorrelation of the walker's velocity (parabolic refinement of
+the peak), and the gait boundaries are the velocity minima (or maxima) one period apart, each
+refined by a parabola through its three samples. Manual boundaries are accepted as well.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from ...core.errors import LearningError, ParameterError, RecordingError
+from ...core.validation import finite_array, in_range, positive, positive_int
+from .dmp import DmpParams, default_basis, design_matrix, fit_weights, forcing_targets
+from .gait_model import GaitModel
+
+POSITION_KEYS = ("x", "base_x", "tool_x")
+VELOCITY_KEYS = ("x_dot", "base_vx", "tool_vx")
+
+
+@dataclass(frozen=True)
+class SegmentParams:
+    """How gaits are found in a recording.
+
+    Parameters
+    ----------
+    min_period, max_period : float
+        Search range of the gait period (s).
+    period_tolerance : float
+        A gait is complete when its duration is within this fraction of the detected period.
+    boundary : {"min", "max"}
+        Cut at velocity minima (default) or maxima.
+    smooth : float
+        Moving-average window before boundary detection, as a fraction of the period.
+    prominence : float
+        Minimum prominence of a boundary extremum, as a fraction of the velocity's 5-95 % range.
+    min_gaits : int
+        Fewest complete gaits (over all recordings) to learn from.
+    """
+
+    min_period: float = 0.5
+    max_period: float = 5.0
+    period_tolerance: float = 0.3
+    boundary: str = "min"
+    smooth: float = 0.1
+    prominence: float = 0.2
+    min_gaits: int = 2
+
+    def __post_init__(self):
+        positive("min_period", self.min_period)
+        positive("max_period", self.max_period)
+        if self.max_period <= self.min_period:
+            raise ParameterError("max_period", self.max_period, f"> min_period={self.min_period}")
+        in_range("period_tolerance", self.period_tolerance, 0.0, 1.0, low_open=True)
+        in_range("smooth", self.smooth, 0.0, 1.0)
+        in_range("prominence", self.prominence, 0.0, 1.0)
+        positive_int("min_gaits", self.min_gaits, 1)
+        if self.boundary not in ("min", "max"):
+            raise ParameterError("boundary", self.boundary, "'min' or 'max'")
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Parameters of Algorithm 1.
+
+    Parameters
+    ----------
+    dmp : DmpParams
+        The DMP to fit (Table 1 defaults).
+    segment : SegmentParams
+    combine : {"mean", "all"}
+        Fit the average of the resampled gaits (default) or all gaits in one regression.
+    attractor : {"moving", "final"}
+        ``g_demo`` in eq 20. ``"moving"`` (default): the attractor
+        ``m_dot_ave (s + tau / beta_n)`` that eq 17 produces during steady walking, so the cloned
+        gait is reproduced by the cooperative DMP. ``"final"``: the gait's final point (Sec. 5.2
+        as printed); cloned under the moving attractor it distorts the gait and pushes the
+        walker backwards at each gait start (docs/equations.md).
+    """
+
+    dmp: DmpParams = field(default_factory=DmpParams)
+    segment: SegmentParams = field(default_factory=SegmentParams)
+    combine: str = "mean"
+    attractor: str = "moving"
+
+    def __post_init__(self):
+        if self.combine not in ("mean", "all"):
+            raise ParameterError("combine", self.combine, "'mean' or 'all'")
+        if self.attractor not in ("final", "moving"):
+            raise ParameterError("attractor", self.attractor, "'final' or 'moving'")
+
+
+@dataclass(frozen=True)
+class GaitSegmentation:
+    """Gaits found in one recording.
+
+    Attributes
+    ----------
+    bounds : array, shape (n_gaits, 2)
+        Start and end time of each complete gait (s).
+    periods : array, shape (n_gaits,)
+        Their durations (s).
+    period_acf : float
+        Period from the velocity autocorrelation (s); NaN when boundaries were given.
+    displacement : array, shape (n_gaits,)
+        Distance covered in each gait (m).
+    """
+
+    bounds: np.ndarray
+    periods: np.ndarray
+    period_acf: float
+    displacement: np.ndarray
+
+
+def estimate_period(t, v, min_period: float = 0.5, max_period: float = 5.0) -> float:
+    """Dominant period (s) of a velocity signal by autocorrelation.
+
+    The biased autocorrelation of ``v - mean(v)`` is searched for its highest local maximum with
+    a lag in ``[min_period, max_period]``; the lag is refined by a parabola through the peak and
+    its two neighbours. ``t`` must be uniformly sampled, shape (n,) like ``v``.
+    """
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(v, dtype=float)
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    x = v - v.mean()
+    if not np.std(x) > 1e-6 * max(abs(float(v.mean())), 1e-3):
+        raise LearningError("the velocity is constant: no gait to detect")
+    n = x.size
+    spec = np.fft.rfft(x, 2 * n)
+    r = np.fft.irfft(spec * np.conj(spec), 2 * n)[:n]
+    r = r / r[0]
+    lo = max(1, int(math.floor(min_period / dt)))
+    hi = min(n - 2, int(math.ceil(max_period / dt)))
+    if hi <= lo:
+        raise LearningError(
+            f"the recording ({t[-1] - t[0]:.2f} s) is too short to find a period >= {min_period} s"
+        )
+    seg = r[lo - 1 : hi + 2]
+    k = np.flatnonzero((seg[1:-1] > seg[:-2]) & (seg[1:-1] >= seg[2:]))
+    if k.size == 0:
+        raise LearningError(
+            f"no periodic gait found with a period in [{min_period}, {max_period}] s"
+        )
+    k = k[np.argmax(seg[1:-1][k])] + lo
+    return float((k + _parabola(r[k - 1], r[k], r[k + 1])) * dt)
+
+
+def segment_gaits(
+    t, x, x_dot=None, params: SegmentParams | None = None, boundaries=None
+) -> GaitSegmentation:
+    """Cut one walker recording into gaits.
+
+    Parameters
+    ----------
+    t : array, shape (n,)
+        Strictly increasing times (s); resampled to a uniform grid when jittered.
+    x : array, shape (n,)
+        Walker position along its walking direction (m).
+    x_dot : array, shape (n,), optional
+        Walker velocity (m/s); default finite differences of ``x``.
+    params : SegmentParams
+    boundaries : array, shape (k,), optional
+        Manual gait boundaries (s); consecutive pairs are taken as gaits, no tolerance check.
+    """
+    params = params or SegmentParams()
+    t, x, v = _uniform(t, x, x_dot)
+    if boundaries is not None:
+        b = finite_array("boundaries", boundaries, (None,))
+        if b.size < 2 or not np.all(np.diff(b) > 0) or b[0] < t[0] or b[-1] > t[-1]:
+            raise ParameterError(
+                "boundaries", b, f"at least 2 increasing times within [{t[0]}, {t[-1]}] s"
+            )
+        bounds = np.column_stack([b[:-1], b[1:]])
+        period = math.nan
+    else:
+        period = estimate_period(t, v, params.min_period, params.max_period)
+        bounds = _find_boundaries(t, v, period, params)
+    disp = np.interp(bounds[:, 1], t, x) - np.interp(bounds[:, 0], t, x)
+    return GaitSegmentation(bounds, bounds[:, 1] - bounds[:, 0], period, disp)
+
+
+def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) -> GaitModel:
+    """Algorithm 1 end to end: segment, average, resample, fit (eqs 20-22).
+
+    Parameters
+    ----------
+    recordings : a recording or a sequence of them
+        Each is a mapping-like object (e.g. :class:`~wmm_assist.io.recording.Recording` or a
+        dict) with a time column ``"t"`` (s), a position column (the first of
+        ``"x"``, ``"base_x"``, ``"tool_x"``; m) and optionally a velocity column (the first of
+        ``"x_dot"``, ``"base_vx"``, ``"tool_vx"``; m/s), walking along +x.
+    params : GaitParams
+    boundaries : sequence of (array or None), optional
+        Manual gait boundaries per recording (s); None entries are segmented automatically.
+
+    Returns
+    -------
+    GaitModel
+        Weights, basis, ``T_demo`` (mean gait period), ``m_dot_ave`` (total distance over total
+        duration of the complete gaits) and the periods found.
+
+    Raises
+    ------
+    LearningError
+        Fewer than ``params.segment.min_gaits`` complete gaits, or a rank-deficient fit.
+    """
+    params = params or GaitParams()
+    recs = [recordings] if _is_recording(recordings) else list(recordings)
+    if not recs:
+        raise LearningError("no recordings given")
+    if boundaries is None:
+        boundaries = [None] * len(recs)
+    if len(boundaries) != len(recs):
+        raise ParameterError(
+            "boundaries", len(boundaries), f"one entry per recording ({len(recs)})"
+        )
+    pieces = []  # (t, x, bounds) per recording
+    for i, (rec, b) in enumerate(zip(recs, boundaries, strict=True)):
+        t, x, v = _columns(rec, i)
+        seg = segment_gaits(t, x, v, params.segment, b)
+        pieces.append((t, x, seg))
+    periods = np.concatenate([s.periods for _, _, s in pieces])
+    if periods.size < params.segment.min_gaits:
+        raise LearningError(
+            f"found {periods.size} complete gait(s), need at least {params.segment.min_gaits}"
+        )
+    disp = np.concatenate([s.displacement for _, _, s in pieces])
+    t_demo = float(periods.mean())
+    m_dot_ave = float(disp.sum() / periods.sum())
+    dp = params.dmp
+    n_samples = int(round(t_demo / dp.delta_t))
+    if n_samples < max(dp.n_basis, 3):
+        raise LearningError(
+            f"the gait has {n_samples} samples (T_demo={t_demo:.3f} s, delta_t={dp.delta_t} s),"
+            f" fewer than the {dp.n_basis} basis functions"
+        )
+    u = np.linspace(0.0, 1.0, n_samples)
+    gaits = []
+    for t, x, seg in pieces:
+        for t0, t1 in seg.bounds:
+            gaits.append(np.interp(t0 + u * (t1 - t0), t, x) - np.interp(t0, t, x))
+    gaits = np.asarray(gaits)
+    m_demo = gaits.mean(axis=0)
+    s = u * t_demo
+    r = s / dp.tau
+    duration = float(r[-1])
+    centres, widths = default_basis(dp, duration)
+    phi = design_matrix(r, dp, duration, centres, widths)
+    targets = m_demo[None, :] if params.combine == "mean" else gaits
+    fs = []
+    for g in targets:
+        goal = None
+        if params.attractor == "moving":
+            goal = m_dot_ave * (s + dp.tau / dp.beta_n)
+        fs.append(forcing_targets(s, g, dp, goal)[0])
+    f = np.concatenate(fs)
+    phi_all = np.tile(phi, (len(fs), 1))
+    w = fit_weights(phi_all, f, dp)
+    residual = float(np.sqrt(np.mean((phi_all @ w.T - f) ** 2)))
+    return GaitModel(
+        params=dp,
+        weights=w[0],
+        centres=centres,
+        widths=widths,
+        t_demo=t_demo,
+        m_dot_ave=m_dot_ave,
+        periods=periods,
+        m_demo=m_demo,
+        attractor=params.attractor,
+        residual=residual,
+    )
+
+
+def _find_boundaries(t, v, period: float, params: SegmentParams) -> np.ndarray:
+    dt = t[1] - t[0]
+    w = max(1, int(round(params.smooth * period / dt)) | 1)
+    sign = 1.0 if params.boundary == "max" else -1.0
+    y = sign * v
+    if w > 1:
+        pad = w // 2
+        y = np.convolve(np.pad(y, pad, mode="edge"), np.ones(w) / w, mode="valid")
+    span = np.percentile(y, 95) - np.percentile(y, 5)
+    idx, _ = find_peaks(
+        y, distance=max(1, int(0.6 * period / dt)), prominence=params.prominence * span
+    )
+    idx = idx[(idx > 0) & (idx < y.size - 1)]
+    tb = np.array([t[k] + dt * _parabola(y[k - 1], y[k], y[k + 1]) for k in idx])
+    if tb.size < 2:
+        return np.empty((0, 2))
+    d = np.diff(tb)
+    ok = np.abs(d - period) <= params.period_tolerance * period
+    return np.column_stack([tb[:-1][ok], tb[1:][ok]])
+
+
+def _parabola(a: float, b: float, c: float) -> float:
+    """Offset in (-0.5, 0.5) samples of the vertex of the parabola through (-1,a),(0,b),(1,c)."""
+    den = a - 2.0 * b + c
+    if den == 0.0:
+        return 0.0
+    return float(np.clip(0.5 * (a - c) / den, -0.5, 0.5))
+
+
+def _uniform(t, x, x_dot):
+    t = finite_array("t", t, (None,))
+    x = finite_array("x", x, (t.size,))
+    if t.size < 8 or not np.all(np.diff(t) > 0):
+        raise RecordingError("a walker recording needs >= 8 samples with strictly increasing t")
+    v = np.gradient(x, t) if x_dot is None else finite_array("x_dot", x_dot, (t.size,))
+    dts = np.diff(t)
+    dt = float(np.median(dts))
+    if np.ptp(dts) > 1e-6 * dt:
+        tu = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+        x, v, t = np.interp(tu, t, x), np.interp(tu, t, v), tu
+    return t, x, v
+
+
+def _is_recording(obj) -> bool:
+    return hasattr(obj, "__getitem__") and hasattr(obj, "__contains__") and "t" in obj
+
+
+def _columns(rec, i: int):
+    if not _is_recording(rec):
+        raise RecordingError(f"recording {i} has no time column 't'")
+    pos = next((k for k in POSITION_KEYS if k in rec), None)
+    if pos is None:
+        raise RecordingError(f"recording {i} has none of the position columns {POSITION_KEYS}")
+    vel = next((k for k in VELOCITY_KEYS if k in rec), None)
+    return (
+        np.asarray(rec["t"], dtype=float),
+        np.asarray(rec[pos], dtype=float),
+        None if vel is None else np.asarray(rec[vel], dtype=float),
+    )
+
+
+__all__: Sequence[str] = (
+    "GaitParams",
+    "GaitSegmentation",
+    "SegmentParams",
+    "estimate_period",
+    "learn_gait",
+    "segment_gaits",
+)

@@ -1,0 +1,167 @@
+"""The co-carrier: the older user holding the object's other end (Secs 3 and 7.3).
+
+They know the task (the same lift/carry/lower plan as the demonstrator, reacting ``delay`` s
+later) and move their end with a spring-damper hand toward ``start + displacement(t - delay)``,
+supporting their share of the object's weight. On any axis listed in ``follow_axes`` they
+instead follow the object compliantly: their hand target ``x_f`` trails the end point with a
+first-order lag, ``x_f' = (x - x_f) / lag``, and the force there is
+``k_f (x_f - x) + c (x_f' - v)`` (a light drag against the motion). All axes on the plan suits
+the demonstration phase; following in x and y and planning in z suits the reproduction phase,
+where the robot leads the carry and the user lifts and lowers their end::
+
+    f = sat_{f_max}( s(t) share m g e_z + k (x_ref - x) + c (v_ref - v) )   (plan axes)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...core.errors import ParameterError
+from ...core.validation import nonnegative, positive
+from .comanip_plan import ComanipTaskParams, TaskPlan
+from .person import PersonOutput, as_point_state, check_time, saturate_norm
+from .task_hand import TaskHand, check_hand_params
+
+
+@dataclass(frozen=True)
+class CoCarrierParams:
+    """Parameters of :class:`CoCarrier` (SI units).
+
+    Attributes
+    ----------
+    stiffness, damping : float
+        Hand spring (N/m) and damper (N s/m) toward the plan reference.
+    force_max : float
+        Saturation of the force norm, N.
+    object_mass : float
+        Object mass, kg.
+    weight_share : float
+        Fraction of the object's weight the co-carrier supports, [0, 1].
+    gravity : float
+        m/s^2.
+    support : {"task", "always"}
+        As in :class:`~wmm_assist.sim.people.demonstrator.DemonstratorParams`.
+    support_ramp : float
+        s.
+    delay : float
+        Reaction delay behind the plan, s.
+    follow_axes : tuple of 3 bools
+        World axes (x, y, z) on which the co-carrier follows instead of leading.
+    follow_lag, follow_stiffness : float
+        Lag of the follower's hand target (s, > 0) and its spring (N/m).
+    force_noise : float
+        Std of white noise on each force component, N.
+    task : ComanipTaskParams
+    """
+
+    stiffness: float = 300.0
+    damping: float = 30.0
+    force_max: float = 100.0
+    object_mass: float = 1.0
+    weight_share: float = 0.5
+    gravity: float = 9.81
+    support: str = "task"
+    support_ramp: float = 0.3
+    delay: float = 0.1
+    follow_axes: tuple[bool, bool, bool] = (False, False, False)
+    follow_lag: float = 0.2
+    follow_stiffness: float = 100.0
+    force_noise: float = 0.0
+    task: ComanipTaskParams = field(default_factory=ComanipTaskParams)
+
+    def __post_init__(self):
+        check_hand_params(self)
+        nonnegative("delay", self.delay)
+        fa = self.follow_axes
+        if not (isinstance(fa, tuple) and len(fa) == 3 and all(isinstance(b, bool) for b in fa)):
+            raise ParameterError("follow_axes", fa, "a tuple of 3 bools (x, y, z)")
+        positive("follow_lag", self.follow_lag)
+        nonnegative("follow_stiffness", self.follow_stiffness)
+
+
+class CoCarrier(TaskHand):
+    """The co-carrier: ``reset(seed)``, then ``step(t, dt, end_state) -> (force, log)``.
+
+    Reset with the demonstrator's seed to share its plan (or pass the same ``plan``).
+
+    Parameters
+    ----------
+    params : CoCarrierParams
+    plan : TaskPlan, optional
+    """
+
+    _noise_stream = 2
+
+    def __init__(self, params: CoCarrierParams | None = None, plan: TaskPlan | None = None):
+        params = params if params is not None else CoCarrierParams()
+        if not isinstance(params, CoCarrierParams):
+            raise ParameterError("params", params, "a CoCarrierParams")
+        self._follow = np.array(params.follow_axes, dtype=bool)
+        super().__init__(params, plan)
+
+    def reset(self, seed: int | np.random.Generator = 0, start=None) -> None:
+        super().reset(seed, start)
+        self._trail: np.ndarray | None = None
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The planned world reference at ``t`` (delayed by ``delay``), each (3,)."""
+        return super().reference(t - self.params.delay)
+
+    def phase(self, t: float) -> str:
+        """The co-carrier's own phase at ``t`` (delayed plan)."""
+        return self.plan_.phase(t - self.params.delay)
+
+    def support_force(self, t: float) -> float:
+        return super().support_force(t - self.params.delay)
+
+    def step(self, t: float, dt: float, robot_state) -> PersonOutput:
+        """Force on the object's far end for ``[t, t + dt)``.
+
+        Parameters
+        ----------
+        t, dt : float
+            s.
+        robot_state : PointState, (position, velocity) or mapping
+            The object's far end (the co-carrier's grip), world frame, (3,), m and m/s.
+
+        Returns
+        -------
+        PersonOutput
+            ``force`` (3,) N; ``log`` with ``phase``, ``p_ref`` (3,), ``v_ref`` (3,),
+            ``support`` (N), ``saturated``.
+        """
+        t, dt = check_time(t, dt)
+        st = as_point_state(robot_state)
+        p = self.params
+        x, v = st.position, st.velocity
+        if self.start_ is None:
+            self.start_ = x.copy()
+        if self._trail is None:
+            self._trail = x.copy()
+        p_ref, v_ref, _ = self.reference(t)
+        f = p.stiffness * (p_ref - x) + p.damping * (v_ref - v)
+        trail_rate = (x - self._trail) / p.follow_lag
+        f_follow = p.follow_stiffness * (self._trail - x) + p.damping * (trail_rate - v)
+        f = np.where(self._follow, f_follow, f)
+        p_ref = np.where(self._follow, self._trail, p_ref)
+        v_ref = np.where(self._follow, trail_rate, v_ref)
+        support = self.support_force(t)
+        f = f + self._noise_vec()
+        f[2] += support
+        force, saturated = saturate_norm(f, p.force_max)
+        log = {
+            "phase": self.phase(t),
+            "p_ref": p_ref,
+            "v_ref": v_ref,
+            "support": support,
+            "saturated": saturated,
+        }
+        # the follower's hand target trails the end point (exact first-order update)
+        self._trail = self._trail + (1.0 - math.exp(-dt / p.follow_lag)) * (x - self._trail)
+        return PersonOutput(force, log)
+
+
+__all__ = ["CoCarrier", "CoCarrierParams"]

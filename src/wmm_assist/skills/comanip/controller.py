@@ -1,0 +1,369 @@
+"""Heavy-object co-manipulation by learning from demonstration (paper Secs 6 and 7.3).
+
+Three parts, one task:
+
+- :class:`ComanipController` -- the whole-body task-space controller (100 Hz). Position
+  compliance by the eq-3 admittance, orientation held by :class:`OrientationHold`, and
+  ``v = J^+ x_dot + (I - J^+ J) v_N`` (eq 6, ``r = 6``; ``W = I_11`` with the wheels counted by
+  rim speed, see :class:`ControlParams`) with the force-capability null-space velocity of eq 9
+  when ``null_space=True`` plus a posture term. Demonstration mode (``skill=None``): 3-D
+  admittance driven by the measured force minus the static load (the load a support surface
+  takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): lift
+  and lower by admittance in z only, driven by the measured force plus the estimated
+  demonstrator force ``f_est(z)`` (eq 25); carry by GMR velocities in x, y (eq 27) blended with a
+  convergence term toward the target.
+
+Frames: world, z up. Positions in the models are displacements from the step's start point (m).
+Forces: the force applied to the robot, N.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...control.admittance import Admittance, AdmittanceParams
+from ...control.orientation import OrientationHold
+from ...core.errors import ParameterError
+from ...core.types import Command, RobotState
+from ...core.validation import positive
+from ...robot.model import N_V, WmmModel
+from ...robot.pinv import WeightedPinv, rim_speed_weights
+from ...robot.spec import ARM_VELOCITY_LIMITS
+from .model import ComanipModel
+from .params import ControlParams, ReproductionParams
+from .steps import STEPS
+
+_MODE_CODES = {"wait": 0.0, "lift": 1.0, "carry": 2.0, "lower": 3.0, "done": 4.0, "stop": -1.0}
+
+
+class ComanipController:
+    """Whole-body co-manipulation controller: ``reset()``, ``step(dt, state) -> Command``.
+
+    Parameters
+    ----------
+    model : WmmModel
+        The controller's robot model (end-effector ``"attachment"``).
+    params : ControlParams, optional
+    skill : ComanipModel, optional
+        None: demonstration mode (3-D admittance). A model: reproduction mode.
+    reproduction : ReproductionParams, optional
+    capability : ForceCapability, optional
+        Supplies v_N (eq 9) when ``params.null_space``; default: built from ``model`` with the
+        paper's Sec 7.3 parameters.
+
+    Attributes
+    ----------
+    mode : str
+        "wait" (demonstration) / "lift", "carry", "lower", "done" (reproduction), or "stop"
+        after a bad measurement (the command ramps to zero and stays there until reset).
+    fault : str
+        Why the controller stopped ("" while running).
+    events : list of (t, name, detail)
+        Step switches and faults (the runner copies them into the recording).
+    reached_ : dict
+        Reproduction: displacement reached by each finished step, m (lift dz, carry (dx, dy),
+        lower |dz|) and why it ended ("reached", "timeout", "abandoned").
+    """
+
+    def __init__(
+        self,
+        model: WmmModel,
+        params: ControlParams | None = None,
+        skill: ComanipModel | None = None,
+        reproduction: ReproductionParams | None = None,
+        capability=None,
+    ):
+        if not isinstance(model, WmmModel):
+            raise ParameterError("model", model, "a WmmModel")
+        self.model = model
+        self.params = params or ControlParams()
+        if not isinstance(self.params, ControlParams):
+            raise ParameterError("params", self.params, "a ControlParams")
+        if skill is not None and not isinstance(skill, ComanipModel):
+            raise ParameterError("skill", skill, "a ComanipModel or None")
+        self.skill = skill
+        self.reproduction = reproduction or ReproductionParams()
+        if not isinstance(self.reproduction, ReproductionParams):
+            raise ParameterError("reproduction", self.reproduction, "a ReproductionParams")
+        if skill is not None:
+            tg = self.reproduction.targets
+            self.targets = np.asarray(skill.targets if tg is None else tg, dtype=float)
+        else:
+            self.targets = None
+        self.capability = None
+        if self.params.null_space:
+            if capability is None:
+                from ...robot.capability import ForceCapability
+
+                capability = ForceCapability(model)
+            self.capability = capability
+        adm = self.params.admittance
+        self._adm_xy = AdmittanceParams(inertia=adm.inertia[:2], damping=adm.damping[:2],
+                                        stiffness=adm.stiffness[:2])  # fmt: skip
+        self._adm_z = AdmittanceParams(inertia=adm.inertia[2:], damping=adm.damping[2:],
+                                       stiffness=adm.stiffness[2:])  # fmt: skip
+        self.orientation = OrientationHold(self.params.orientation)
+        ww = self.params.wheel_weight
+        if ww is None:
+            self.W = rim_speed_weights(model.spec.base.wheel_radius)
+        else:
+            self.W = np.diag(np.concatenate((np.full(4, ww), np.ones(7))))
+        self._pinv = WeightedPinv(self.W)
+        vlim = np.concatenate((np.full(4, model.spec.base.wheel_speed_limit), ARM_VELOCITY_LIMITS))
+        self.velocity_limits = self.params.velocity_scale * vlim
+        self.reset()
+
+    # -- life cycle ------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget everything: the next step latches the start pose and begins from rest."""
+        self.xy = Admittance(self._adm_xy)
+        self.z = Admittance(self._adm_z)
+        self.orientation.reset()
+        self.mode = "wait" if self.skill is None else "lift"
+        self.fault = ""
+        self.events: list[tuple[float, str, str]] = []
+        self.reached_: dict = {}
+        self._x_ref: np.ndarray | None = None
+        self._z_table = math.nan
+        self._v_last = np.zeros(N_V)
+        self._ramp_from = np.zeros(N_V)
+        self._ramp_t = 0.0
+        self._step_start: np.ndarray | None = None
+        self._step_t0 = math.nan  # time the step entered
+        self._onset_t = math.nan  # time the step's motion began (its clock)
+        self._sig = dict.fromkeys(
+            ("mode", "f_in_z", "f_est", "vx_cmd", "vy_cmd", "vz_cmd", "blend", "table", "rot_err"),
+            0.0,
+        )
+        self._f_last = np.zeros(3)
+
+    def signals(self) -> dict[str, float]:
+        """Log columns (the runner prefixes ``ctrl_``): mode code, the z admittance input (N),
+        f_est (N), commanded tool velocity (m/s), carry blend factor, table contact (0/1)."""
+        return dict(self._sig)
+
+    # -- the loop --------------------------------------------------------------------------
+    def step(self, dt: float, state: RobotState) -> Command:
+        """One control period: measurement in, wheel and joint rates out (never NaN)."""
+        dt = positive("dt", dt)
+        if self.mode == "stop":
+            return self._ramp(dt)
+        bad = self._check(state)
+        if bad:
+            return self._start_stop(state, bad, dt)
+        q = np.asarray(state.q, dtype=float)
+        x = np.asarray(state.tool_pos, dtype=float)
+        t = float(state.t)
+        if self._x_ref is None:
+            self._x_ref = x.copy()
+            self._z_table = x[2]
+            self._q0 = q[3:].copy()
+            self._enter(self.mode, t, x)
+        force = self._f_last if state.wrench_world is None else np.asarray(state.wrench_world[:3])
+        self._f_last = force
+        if self.skill is None:
+            lin = self._demonstration(dt, x, force)
+        else:
+            lin = self._reproduce(dt, t, x, force)
+        lin = _cap_norm(lin, self.params.linear_speed_max)
+        omega = self.orientation.step(dt, state.tool_rot, state.tool_vel[3:])
+        self._sig["rot_err"] = float(np.linalg.norm(self.orientation.error_))
+        xdot = np.concatenate((lin, omega))
+        J = self.model.jacobian(q, "tool")
+        v_n = self._null_velocity(q)
+        try:
+            v = self._pinv.solve(J, xdot, v_n)
+        except ParameterError:
+            return self._start_stop(state, "singular", dt)
+        ratio = float(np.max(np.abs(v) / self.velocity_limits))
+        if ratio > 1.0:
+            v = v / ratio
+        if not np.isfinite(v).all():
+            return self._start_stop(state, "non_finite_command", dt)
+        self._v_last = v
+        self._sig.update(mode=_MODE_CODES[self.mode], vx_cmd=lin[0], vy_cmd=lin[1], vz_cmd=lin[2])
+        return Command.from_v(v)
+
+    # -- demonstration: 3-D admittance -----------------------------------------------------
+    def _demonstration(self, dt: float, x: np.ndarray, force: np.ndarray) -> np.ndarray:
+        vxy = np.asarray(self.xy.step(dt, (force[0], force[1])))
+        vz = self._z_admittance(dt, force[2])
+        self._x_ref[:2] += vxy * dt
+        return np.array([vxy[0], vxy[1], vz]) + self.params.tracking_gain * (self._x_ref - x)
+
+    def _z_admittance(self, dt: float, f_z: float) -> float:
+        """Eq 3 in z with the table's unilateral support; integrates ``_x_ref[2]``."""
+        on_table = self.params.table and self._x_ref[2] <= self._z_table + 1e-9
+        if on_table and f_z <= 0.0:
+            # the table takes the downward load: the object stays on it, at rest
+            self.z.reset()
+            self._x_ref[2] = self._z_table
+            self._sig.update(f_in_z=0.0, table=1.0)
+            return 0.0
+        vz = self.z.step(dt, (f_z,))[0]
+        self._x_ref[2] += vz * dt
+        table = 0.0
+        if self.params.table and self._x_ref[2] < self._z_table:
+            self._x_ref[2] = self._z_table
+            self.z.reset()
+            vz, table = 0.0, 1.0
+        self._sig.update(f_in_z=f_z, table=table)
+        return vz
+
+    # -- reproduction ----------------------------------------------------------------------
+    def _enter(self, mode: str, t: float, x: np.ndarray) -> None:
+        self.mode = mode
+        self._step_start = x.copy()
+        self._x_ref = x.copy() if mode != "lift" else self._x_ref
+        if mode == "lift":
+            self._x_ref[2] = max(self._x_ref[2], self._z_table)
+        self._step_t0 = t
+        self._onset_t = t if mode == "carry" else math.nan
+        self.z.reset()
+        self.xy.reset()
+        self.events.append((t, f"comanip:{mode}", ""))
+
+    def _finish(self, t: float, x: np.ndarray, why: str) -> None:
+        d = x - self._step_start
+        step = self.mode
+        if step == "lift":
+            self.reached_["lift"] = float(d[2])
+        elif step == "carry":
+            self.reached_["carry"] = (float(d[0]), float(d[1]))
+        elif step == "lower":
+            self.reached_["lower"] = float(-d[2])
+            if self.params.table:
+                # how far the table was below the object when the lower started (m)
+                self.reached_["lower_to_table"] = float(self._step_start[2] - self._z_table)
+        self.reached_[f"{step}_end"] = why
+        self.events.append((t, f"comanip:{step}_end", why))
+        nxt = STEPS[STEPS.index(step) + 1] if step != "lower" else "done"
+        self._enter(nxt, t, x)
+
+    def _reproduce(self, dt: float, t: float, x: np.ndarray, force: np.ndarray) -> np.ndarray:
+        rp = self.reproduction
+        kp = self.params.position_gain
+        mode = self.mode
+        if mode == "done":
+            self._sig.update(f_est=0.0, blend=0.0)
+            return kp * (self._x_ref - x)
+        d = x - self._step_start
+        i = STEPS.index(mode)
+        limit = rp.timeout_factor * float(self.skill.step_durations[i])
+        if mode in ("lift", "lower"):
+            target = self.targets[0] if mode == "lift" else self.targets[3]
+            sign = 1.0 if mode == "lift" else -1.0
+            f_est = self.skill.f_est(mode, d[2])
+            vz = self._z_admittance(dt, force[2] + f_est)
+            progress = sign * d[2]
+            # convergence: near the target the admittance velocity is blended into a
+            # proportional approach to it (as in the carry)
+            b = _smoothstep(progress / target, rp.blend_start, rp.blend_end)
+            err = self._x_ref - x
+            v_adm = vz + self.params.tracking_gain * err[2]
+            v_att = rp.attractor_gain * (sign * target - d[2])
+            cap = max(abs(v_adm), rp.attractor_speed_min)
+            v_att = max(-cap, min(cap, v_att))
+            if b > 0.0:
+                self._x_ref[2] = x[2]
+            self._sig.update(f_est=f_est, blend=b)
+            lin = np.array([kp * err[0], kp * err[1], (1.0 - b) * v_adm + b * v_att])
+            if math.isnan(self._onset_t) and progress > rp.onset_fraction * target:
+                self._onset_t = t
+            on_table = self._sig["table"] > 0 and progress > 0.9 * target
+            if progress >= (1.0 - rp.reach_tolerance) * target:
+                self._finish(t, x, "reached")
+            elif mode == "lower" and on_table:
+                self._finish(t, x, "table")
+            elif not math.isnan(self._onset_t) and t - self._onset_t > limit:
+                self._finish(t, x, "timeout")
+            elif math.isnan(self._onset_t) and t - self._step_t0 > rp.wait_max:
+                self._finish(t, x, "abandoned")
+            return lin
+        # carry: GMR velocity in x, y blended with a convergence term; z held
+        goal = self.targets[1:3]
+        v_xy, blend = self._carry_velocity(d[:2], goal)
+        self._x_ref[:2] = x[:2]
+        self._sig.update(f_est=0.0, blend=blend, f_in_z=0.0, table=0.0)
+        lin = np.array([v_xy[0], v_xy[1], kp * (self._x_ref[2] - x[2])])
+        tol = rp.reach_tolerance * np.abs(goal)
+        if np.all(np.abs(goal - d[:2]) <= tol):
+            self._finish(t, x, "reached")
+        elif t - self._onset_t > limit:
+            self._finish(t, x, "timeout")
+        return lin
+
+    def _carry_velocity(self, d: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, float]:
+        rp = self.reproduction
+        length = float(np.linalg.norm(goal))
+        s = float(d @ goal) / (length * length)
+        try:
+            v_g = self.skill.carry_velocity(d)
+        except ParameterError:  # far outside the demonstrations: attractor only
+            v_g = np.zeros(2)
+        b = _smoothstep(s, rp.blend_start, rp.blend_end)
+        cap = max(float(np.linalg.norm(v_g)), rp.attractor_speed_min)
+        v_a = _cap_norm(rp.attractor_gain * (goal - d), cap)
+        return (1.0 - b) * v_g + b * v_a, b
+
+    # -- safety ----------------------------------------------------------------------------
+    def _check(self, state: RobotState) -> str:
+        for name, val in (("q", state.q), ("tool_pos", state.tool_pos), ("tool_rot", state.tool_rot),
+                          ("tool_vel", state.tool_vel)):  # fmt: skip
+            if not np.all(np.isfinite(np.asarray(val, dtype=float))):
+                return f"non_finite_{name}"
+        if state.wrench_world is not None:
+            w = np.asarray(state.wrench_world, dtype=float)
+            if w.shape != (6,) or not np.all(np.isfinite(w)):
+                return "non_finite_wrench"
+        return ""
+
+    def _start_stop(self, state, reason: str, dt: float) -> Command:
+        self.mode = "stop"
+        self.fault = reason
+        t = float(state.t) if math.isfinite(float(state.t)) else math.nan
+        self.events.append((t if math.isfinite(t) else 0.0, "comanip:stop", reason))
+        self._ramp_from = self._v_last.copy()
+        self._ramp_t = 0.0
+        self._sig.update(mode=_MODE_CODES["stop"], vx_cmd=0.0, vy_cmd=0.0, vz_cmd=0.0)
+        return self._ramp(dt)
+
+    def _ramp(self, dt: float) -> Command:
+        self._ramp_t += dt
+        a = max(0.0, 1.0 - self._ramp_t / self.params.stop_time)
+        v = a * self._ramp_from
+        self._v_last = v
+        return Command.from_v(v)
+
+    def _null_velocity(self, q: np.ndarray) -> np.ndarray | None:
+        if self.capability is None and self.params.posture_gain == 0.0:
+            return None
+        v_n = np.zeros(N_V)
+        if self.capability is not None:
+            v_c = self.capability.null_velocity(q)
+            if np.all(np.isfinite(v_c)):
+                v_n += v_c
+        v_n[4:] += self.params.posture_gain * (self._q0 - q[3:])
+        # do not drive a joint that is close to its limit further into it
+        qm = q[3:]
+        lo, hi = self.model.q_lower, self.model.q_upper
+        push = ((qm - lo < 0.05) & (v_n[4:] < 0)) | ((hi - qm < 0.05) & (v_n[4:] > 0))
+        v_n[4:][push] = 0.0
+        return v_n
+
+
+def _smoothstep(s: float, lo: float, hi: float) -> float:
+    """0 below ``lo``, 1 above ``hi``, ``3u^2 - 2u^3`` between (``u`` the position in it)."""
+    if s <= lo:
+        return 0.0
+    if s >= hi:
+        return 1.0
+    u = (s - lo) / (hi - lo)
+    return u * u * (3.0 - 2.0 * u)
+
+
+def _cap_norm(v: np.ndarray, cap: float) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v * (cap / n) if n > cap else v

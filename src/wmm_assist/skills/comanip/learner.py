@@ -1,0 +1,185 @@
+"""Learning a :class:`ComanipModel` from demonstrations: GMMs per step (eqs 23-24), the
+virtual-spring stiffness of lift and lower (eqs 25-26), GMR for the carry (eq 27)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ...core.errors import LearningError, ParameterError
+from ...core.validation import finite_array, positive, positive_int
+from ...io.recording import Recording
+from ...learning.mixture.gmm import GMMParams, fit_gmm
+from ...learning.mixture.springs import StiffnessParams, fit_stiffness
+from .model import ComanipModel, spring_weights
+from .steps import STEPS, SplitParams, StepSplit, _velocity, split_demonstration
+
+
+@dataclass(frozen=True)
+class LearnParams:
+    """Parameters of :func:`learn_from_recordings`.
+
+    Attributes
+    ----------
+    n_components : tuple of 3 ints
+        K per step (Sec 7.3: 10, 12, 10).
+    gmm : GMMParams
+        EM settings (its ``n_components`` is replaced per step).
+    stiffness : StiffnessParams
+        Eq 26 settings.
+    force_column : str
+        Column with the demonstrator's force; ``"demonstrator"`` -> ``demonstrator_fx/fy/fz``
+        (known in the simulator). For a lab recording give ``"f"`` (the measured ``fx, fy,
+        fz``) together with ``static_load``.
+    static_load : tuple of 3 floats
+        N, subtracted from the force columns: for a lab recording the measured force while the
+        object is held still (its weight share on the robot, e.g. ``(0, 0, -share m g)``).
+    spring_bandwidth : float
+        Scale of the position-marginal standard deviations in eq 25's weights (default 5).
+        With the EM components' own widths (1) the components barely overlap in z, so eq 25
+        is close to ``K_k (mu_k - z)`` near each centre: zero force at every centre, and the
+        least squares of eq 26 leaves ~30 N RMS on a 50 N profile. Widened weights overlap and
+        the same eq 26 fits the demonstrated force to ~3-4 N RMS (docs/equations.md).
+    split : SplitParams
+    stride : int
+        Keep every ``stride``-th sample (100 Hz recordings: 1).
+    """
+
+    n_components: tuple[int, int, int] = (10, 12, 10)
+    gmm: GMMParams = field(default_factory=lambda: GMMParams(reg_covar=1e-6, seed=0))
+    stiffness: StiffnessParams = field(default_factory=lambda: StiffnessParams(ridge=1e-6))
+    force_column: str = "demonstrator"
+    static_load: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    spring_bandwidth: float = 5.0
+    split: SplitParams = field(default_factory=SplitParams)
+    stride: int = 1
+
+    def __post_init__(self):
+        if len(self.n_components) != 3:
+            raise ParameterError(
+                "n_components", self.n_components, "three ints (lift, carry, lower)"
+            )
+        for i, k in enumerate(self.n_components):
+            positive_int(f"n_components[{i}]", k)
+        finite_array("static_load", self.static_load, (3,))
+        if not isinstance(self.force_column, str) or not self.force_column:
+            raise ParameterError("force_column", self.force_column, "a column-name prefix")
+        positive_int("stride", self.stride)
+        positive("spring_bandwidth", self.spring_bandwidth)
+
+
+def _forces(rec: Recording, params: LearnParams) -> np.ndarray:
+    pre = params.force_column
+    names = ("fx", "fy", "fz") if pre == "f" else tuple(f"{pre}_f{a}" for a in "xyz")
+    f = rec.stack(list(names))
+    return f - np.asarray(params.static_load, dtype=float)
+
+
+def step_data(rec: Recording, split: StepSplit, step: str, params: LearnParams | None = None):
+    """Data points of one step of one recording (Sec 6.1), positions from the step's start.
+
+    Returns
+    -------
+    array, shape (T, 3) for lift/lower ``[dz, dz_dot, f_z]``, (T, 6) for the carry
+    ``[dx, dy, dx_dot, dy_dot, f_x, f_y]`` (m, m/s, N).
+    """
+    params = params or LearnParams()
+    a, b = split.bounds(step)
+    sl = slice(a, b, params.stride)
+    pos = rec.stack(["tool_x", "tool_y", "tool_z"])[sl]
+    vel = np.column_stack([_velocity(rec, ax) for ax in "xyz"])[sl]
+    f = _forces(rec, params)[sl]
+    d = pos - pos[0]
+    if step == "carry":
+        return np.column_stack((d[:, :2], vel[:, :2], f[:, :2]))
+    return np.column_stack((d[:, 2], vel[:, 2], f[:, 2]))
+
+
+def learn_from_recordings(recordings, params: LearnParams | None = None) -> ComanipModel:
+    """Learn the co-manipulation skill from demonstrations (Secs 6.1-6.3).
+
+    Parameters
+    ----------
+    recordings : sequence of Recording or paths
+        Demonstrations (columns t, tool_x/y/z, tool_vx/vy/vz (or derived), the force columns).
+    params : LearnParams, optional
+
+    Returns
+    -------
+    ComanipModel
+        GMMs per step on ``[position, velocity, force]``, the lift/lower virtual-spring stiffness
+        (eq 26 with position-marginal weights), GMR (dx, dy) -> (dx_dot, dy_dot), the mean step
+        displacements (targets) and the longest step durations.
+
+    Raises
+    ------
+    LearningError
+        No recordings, or too little data for the requested K.
+    """
+    params = params or LearnParams()
+    if isinstance(recordings, Recording | str | Path):
+        recordings = [recordings]
+    recs = [r if isinstance(r, Recording) else Recording.load(r) for r in recordings]
+    if not recs:
+        raise LearningError("learn_from_recordings needs at least one demonstration")
+    data = {s: [] for s in STEPS}
+    disp = {s: [] for s in STEPS}
+    durations = {s: [] for s in STEPS}
+    for rec in recs:
+        split = split_demonstration(rec, params.split)
+        t = np.asarray(rec["t"])
+        pos = rec.stack(["tool_x", "tool_y", "tool_z"])
+        for s in STEPS:
+            a, b = split.bounds(s)
+            data[s].append(step_data(rec, split, s, params))
+            disp[s].append(pos[b - 1] - pos[a])
+            durations[s].append(float(t[b - 1] - t[a]))
+    gmms, springs = {}, {}
+    for i, s in enumerate(STEPS):
+        X = np.vstack(data[s])
+        k = params.n_components[i]
+        if X.shape[0] < 5 * k:
+            raise LearningError(f"step {s}: {X.shape[0]} samples are too few for K = {k}")
+        gp = GMMParams(**{**asdict(params.gmm), "n_components": k})
+        gmms[s] = fit_gmm(X, gp)
+        if s != "carry":
+            w = spring_weights(gmms[s], params.spring_bandwidth)
+            springs[s] = fit_stiffness(w, X[:, :1], [0], X[:, 2], params.stiffness)
+    targets = np.array(
+        [
+            np.mean([d[2] for d in disp["lift"]]),
+            np.mean([d[0] for d in disp["carry"]]),
+            np.mean([d[1] for d in disp["carry"]]),
+            -np.mean([d[2] for d in disp["lower"]]),
+        ]
+    )
+    info = {
+        "n_components": list(params.n_components),
+        "force_column": params.force_column,
+        "static_load": list(params.static_load),
+        "reg_covar": params.gmm.reg_covar,
+        "stiffness_ridge": params.stiffness.ridge,
+        "spring_bandwidth": params.spring_bandwidth,
+        "residual_rms_N": {s: springs[s].residual_rms for s in ("lift", "lower")},
+        "mean_durations_s": {s: float(np.mean(durations[s])) for s in STEPS},
+    }
+    return ComanipModel(
+        gmms["lift"],
+        gmms["carry"],
+        gmms["lower"],
+        springs["lift"].stiffness,
+        springs["lower"].stiffness,
+        targets,
+        np.array([max(durations[s]) for s in STEPS]),
+        spring_ranges=np.array(
+            [
+                [np.vstack(data[s])[:, 0].min(), np.vstack(data[s])[:, 0].max()]
+                for s in ("lift", "lower")
+            ]
+        ),
+        n_demonstrations=len(recs),
+        spring_bandwidth=params.spring_bandwidth,
+        info=info,
+    )
