@@ -16,11 +16,13 @@ from wmm_assist.robot.capability import (
     PAPER_W_TAU,
     CapabilityParams,
     ForceCapability,
+    payload_torques,
+    weighted_joint_torque,
+)
+from wmm_assist.robot.nullspace import (
     NullSpaceCapabilityController,
     NullSpaceParams,
     optimise_configuration,
-    payload_torques,
-    weighted_joint_torque,
 )
 from wmm_assist.robot.pinv import WeightedPinv
 from wmm_assist.robot.presets import COMANIP_ARM_Q, q_full
@@ -306,3 +308,11 @@ def test_optimise_validates_arguments(cap):
         optimise_configuration(ctl, Q0[:9])
     with pytest.raises(ParameterError):
         optimise_configuration(ctl, Q0, dt=0.0)
+
+
+def test_the_old_import_path_of_the_null_space_optimiser_still_works():
+    from wmm_assist.robot import capability, nullspace
+
+    assert capability.optimise_configuration is nullspace.optimise_configuration
+    with pytest.raises(AttributeError, match="no_such_name"):
+        capability.no_such_name  # noqa: B018

@@ -11,13 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from wmm_assist.core.errors import RecordingError
-from wmm_assist.io.recording import (
-    Recording,
-    RecordingBuilder,
-    load_recording,
-    save_recording,
-    sidecar_path,
-)
+from wmm_assist.io.recording import Recording, RecordingBuilder
+from wmm_assist.io.recording_files import load_recording, save_recording, sidecar_path
 
 FORMATS = ["parquet", "csv"]
 

@@ -9,7 +9,7 @@ from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
 from wmm_assist.core.errors import ParameterError, RecordingError
-from wmm_assist.io.recording import load_recording
+from wmm_assist.io.recording_files import load_recording
 from wmm_assist.io.rosbag_import import GEN3_JOINT_NAMES, import_bag
 
 T0 = 1_700_000_000 * 10**9  # an epoch-like start, ns

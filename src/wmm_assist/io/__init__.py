@@ -3,7 +3,8 @@ and learned-model files. pyarrow and rosbags are imported only when used."""
 
 from .config import dump_toml, from_mapping, load_config, to_mapping
 from .modelfile import load_model, save_model
-from .recording import Recording, RecordingBuilder, load_recording, save_recording, sidecar_path
+from .recording import Recording, RecordingBuilder
+from .recording_files import load_recording, save_recording, sidecar_path
 from .schema import (
     COMANIP_REQUIRED,
     PHASES,

@@ -1,0 +1,27 @@
+"""The ``wmm-assist`` command. :mod:`.app` holds the app, the session and the shared helpers;
+each command group lives in its own module, registered on import."""
+
+from . import bag, config, experiments, models  # noqa: F401  (register the commands)
+from .app import (
+    IncompleteReproductionError,
+    OutputExistsError,
+    ParameterError,
+    WmmAssistError,
+    app,
+    apply_overrides,
+    load_experiment_config,
+    main,
+    prepare_out_dir,
+)
+
+__all__ = [
+    "IncompleteReproductionError",
+    "OutputExistsError",
+    "ParameterError",
+    "WmmAssistError",
+    "app",
+    "apply_overrides",
+    "load_experiment_config",
+    "main",
+    "prepare_out_dir",
+]
