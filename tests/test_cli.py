@@ -7,9 +7,11 @@ calls ``wmm_assist.cli.main``, or ``python -m wmm_assist`` directly.
 """
 
 import json
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 import tomllib
 import types
 from pathlib import Path
@@ -65,6 +67,12 @@ def _png(path):
 
 def run(config: FakeConfig, out_dir, *, quick=False, progress=None):
     out_dir = Path(out_dir)
+    if config.label == "explode":
+        raise ParameterError("label", "explode", "anything but explode")
+    if config.label == "sleep":
+        (out_dir / "started").write_text("yes")
+        import time
+        time.sleep(60)
     steps = 2 if quick else config.steps
     for i in range(steps):
         if progress is not None:
@@ -95,6 +103,33 @@ def run(config: BrokenConfig, out_dir, *, quick=False, progress=None):
     raise RuntimeError("boom in the experiment")
 """
 
+SLOW_LAUNCHER = """
+import sys
+sys.path.insert(0, {folder!r})
+from wmm_assist.experiments import registry
+import fake_exp, slow_exp
+registry.EXPERIMENTS.clear()
+registry.EXPERIMENTS.update({{"fast": "fake_exp", "slow": "slow_exp"}})
+from wmm_assist.cli import main
+main()
+"""
+
+SLOW = """
+from dataclasses import dataclass
+from pathlib import Path
+import time
+
+
+@dataclass(frozen=True)
+class SlowConfig:
+    x: float = 1.0
+
+
+def run(config: SlowConfig, out_dir, *, quick=False, progress=None):
+    Path(out_dir, "started").write_text("yes")
+    time.sleep(60)
+"""
+
 LAUNCHER = """
 import sys
 sys.path.insert(0, {folder!r})
@@ -113,6 +148,7 @@ def fake(tmp_path, monkeypatch):
     folder.mkdir()
     (folder / "fake_exp.py").write_text(FAKE)
     (folder / "broken_exp.py").write_text(BROKEN)
+    (folder / "slow_exp.py").write_text(SLOW)
     monkeypatch.syspath_prepend(str(folder))
     monkeypatch.setattr(registry, "EXPERIMENTS", {"fake": "fake_exp"})
     for mod in ("fake_exp", "broken_exp"):
@@ -183,7 +219,34 @@ def test_out_dir_not_clobbered_without_force(fake, capsys, tmp_path):
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["mine.txt"]
     code, _, err = call(capsys, "run", "fake", "--out", "o", "--force", "--quick")
     assert code == 0, err
-    assert (tmp_path / "o" / "mine.txt").read_text() == "keep"
+    # --force replaces the old result whole: nothing of it is mixed into the new one
+    assert not (tmp_path / "o" / "mine.txt").exists()
+    assert (tmp_path / "o" / "metrics.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("o")) == ["o"]
+    status = json.loads((tmp_path / "o" / "status.json").read_text())
+    assert status["state"] == "complete" and status["finished"] == ["fake"]
+
+
+def test_a_forced_run_that_fails_keeps_the_old_result(fake, capsys, tmp_path):
+    code, _, err = call(capsys, "run", "fake", "--out", "o", "--quick")
+    assert code == 0, err
+    before = (tmp_path / "o" / "metrics.json").read_text()
+    (tmp_path / "bad.toml").write_text("gain = 2.0\nlabel = 'explode'\n")
+    code, _, err = call(capsys, "run", "fake", "--out", "o", "--force", "--config", "bad.toml")
+    assert code != 0
+    assert (tmp_path / "o" / "metrics.json").read_text() == before  # the old result, whole
+    status = json.loads((tmp_path / "o.incomplete" / "status.json").read_text())
+    assert status["state"] == "failed" and "explode" in status["error"]
+    # the partial result is not silently replaced by the next run either
+    code, _, err = call(capsys, "run", "fake", "--out", "o")
+    assert code == cli.OutputExistsError.exit_code
+
+
+def test_different_experiments_never_mix_in_one_folder(fake, capsys, tmp_path):
+    assert call(capsys, "run", "fake", "--out", "o", "--quick")[0] == 0
+    (tmp_path / "o" / "left-over.parquet").write_text("x")
+    assert call(capsys, "run", "fake", "--out", "o", "--force")[0] == 0
+    assert not (tmp_path / "o" / "left-over.parquet").exists()
 
 
 def test_force_refuses_a_directory_holding_the_input_config(fake, capsys, tmp_path):
@@ -528,3 +591,52 @@ def test_mass_override_keeps_each_mass_with_its_weight_share():
     # a mass's demonstrations do not depend on which other masses run
     seeds = {demo_seed(0, m, i) for m in (1.0, 3.0, 5.0, 10.0) for i in range(99)}
     assert len(seeds) == 4 * 99 and demo_seed(0, 5.0, 0) != demo_seed(1, 5.0, 0)
+
+
+def _interrupt_when(proc, marker: Path, sig) -> tuple[int, str]:
+    deadline = time.monotonic() + 60
+    while not marker.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the run never started"
+        time.sleep(0.05)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=30)
+    return proc.returncode, err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupting_reproduce_says_what_finished_and_keeps_it(fake, tmp_path, sig):
+    launcher = tmp_path / "slow_launcher.py"
+    launcher.write_text(SLOW_LAUNCHER.format(folder=str(fake)))
+    proc = subprocess.Popen(
+        [sys.executable, str(launcher), "reproduce", "--out", "o"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    code, err = _interrupt_when(proc, tmp_path / "o.incomplete" / "slow" / "started", sig)
+    assert code == 130
+    last = err.strip().splitlines()[-1]
+    assert last == "error: interrupted after fast; partial results in o.incomplete", err
+    status = json.loads((tmp_path / "o.incomplete" / "status.json").read_text())
+    assert status["state"] == "interrupted" and status["finished"] == ["fast"]
+    assert (tmp_path / "o.incomplete" / "fast" / "metrics.json").exists()
+    assert not (tmp_path / "o").exists()
+
+
+def test_interrupting_run_in_a_terminal_like_way(fake, tmp_path):
+    (tmp_path / "sleep.toml").write_text("label = 'sleep'\n")
+    launcher = tmp_path / "launcher.py"
+    launcher.write_text(LAUNCHER.format(folder=str(fake)))
+    proc = subprocess.Popen(
+        [sys.executable, str(launcher), "run", "fake", "--out", "o", "--config", "sleep.toml"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    code, err = _interrupt_when(proc, tmp_path / "o.incomplete" / "started", signal.SIGINT)
+    assert code == 130
+    assert "interrupted after nothing had finished; partial results in o.incomplete" in err
+    assert "Traceback" not in err

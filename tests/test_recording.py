@@ -296,3 +296,17 @@ def test_builder_extend_and_errors():
     with pytest.raises(RecordingError, match="distinct"):
         RecordingBuilder(["a", "a"])
     assert len(b) == 6  # failed appends add nothing
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_saved_recordings_are_readable_by_others(tmp_path, fmt):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        path = save_recording(Recording({"t": [0.0, 1.0]}), tmp_path / f"r.{fmt}")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp file left

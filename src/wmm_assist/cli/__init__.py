@@ -4,7 +4,6 @@ each command group lives in its own module, registered on import."""
 from . import bag, config, experiments, models  # noqa: F401  (register the commands)
 from .app import (
     IncompleteReproductionError,
-    OutputExistsError,
     ParameterError,
     WmmAssistError,
     app,
@@ -13,10 +12,13 @@ from .app import (
     main,
     prepare_out_dir,
 )
+from .outputs import Interrupted, OutputExistsError, StagedDir
 
 __all__ = [
     "IncompleteReproductionError",
+    "Interrupted",
     "OutputExistsError",
+    "StagedDir",
     "ParameterError",
     "WmmAssistError",
     "app",

@@ -26,14 +26,9 @@ from rich.text import Text
 from .. import __version__
 from ..core.errors import ParameterError, WmmAssistError
 from ..experiments import registry
+from .outputs import Interrupted, check_out_dir, install_interrupt_handlers
 
 # -- errors of the command line itself ------------------------------------------------------
-
-
-class OutputExistsError(WmmAssistError):
-    """An output directory or file exists already (and ``--force`` was not given)."""
-
-    exit_code = 7
 
 
 class IncompleteReproductionError(WmmAssistError):
@@ -96,6 +91,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else list(argv)
     session = Session(argv=args)
     command = typer.main.get_command(app)
+    install_interrupt_handlers()
     try:
         command.main(args=args, prog_name="wmm-assist", obj=session)
     except WmmAssistError as exc:
@@ -106,8 +102,10 @@ def main(argv: Sequence[str] | None = None) -> None:
         if session.debug:
             raise
         _fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc), 1)
-    except KeyboardInterrupt:
-        _fail("interrupted", 130)
+    except (Interrupted, KeyboardInterrupt) as exc:
+        if session.debug and not isinstance(exc, Interrupted):
+            raise
+        _fail(getattr(exc, "message", "interrupted"), Interrupted.exit_code)
 
 
 def _fail(message: str, code: int) -> None:
@@ -144,30 +142,18 @@ def _default_dir(stem: str) -> Path:
 def prepare_out_dir(
     out: Path | None, default_stem: str, *, force: bool, inputs: Sequence[Path] = ()
 ) -> Path:
-    """Create and return the output directory, refusing to clobber anything.
-
-    ``out`` None -> ``runs/<default_stem>-<timestamp>``. An existing non-empty directory is
-    refused unless ``force``; even then, a directory holding one of the ``inputs`` is refused.
-    """
-    if out is None:
-        out = _default_dir(default_stem)
-    if out.exists():
-        if not out.is_dir():
-            raise OutputExistsError(f"--out {out} is an existing file; give a directory")
-        if any(out.iterdir()):
-            if not force:
-                raise OutputExistsError(
-                    f"output directory {out} exists and is not empty; choose another --out "
-                    "or pass --force to write into it"
-                )
-            root = out.resolve()
-            for p in inputs:
-                if Path(p).resolve().is_relative_to(root):
-                    raise OutputExistsError(
-                        f"output directory {out} holds the input {p}; choose another --out"
-                    )
+    """Create and return an output directory in place, refusing to clobber anything (see
+    :func:`.outputs.check_out_dir`). The commands that write results use
+    :class:`.outputs.StagedDir` instead, which never mixes an old result with a new one."""
+    out = resolve_out(out, default_stem)
+    check_out_dir(out, force=force, inputs=inputs)
     out.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def resolve_out(out: Path | None, default_stem: str) -> Path:
+    """``out``, or ``runs/<default_stem>-<timestamp>`` when it is None."""
+    return _default_dir(default_stem) if out is None else out
 
 
 def load_experiment_config(exp: registry.Experiment, path: Path | None) -> Any:

@@ -8,9 +8,9 @@ from typing import Annotated
 import typer
 
 from .app import (
-    OutputExistsError,
     app,
 )
+from .outputs import OutputExistsError
 
 
 def _topic(value: str) -> str | None:

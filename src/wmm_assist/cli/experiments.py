@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 import traceback
@@ -31,12 +32,14 @@ from .app import (
     app,
     apply_overrides,
     load_experiment_config,
-    prepare_out_dir,
+    resolve_out,
 )
+from .outputs import StagedDir
 
 
 @app.command()
 def run(
+    ctx: typer.Context,
     name: Annotated[str, typer.Argument(help=f"Experiment: {_NAMES}.")],
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Output directory.")] = None,
     config: Annotated[
@@ -49,24 +52,32 @@ def run(
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Random seed.")] = None,
     force: Annotated[
-        bool, typer.Option("--force", help="Write into a non-empty --out directory.")
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an existing --out directory (kept until the new one is complete).",
+        ),
     ] = False,
 ) -> None:
     """Run one experiment and print its metrics."""
     exp = registry.get(name)
     cfg = apply_overrides(exp, load_experiment_config(exp, config), mass=mass, seed=seed)
     inputs = [config] if config else []
-    out_dir = prepare_out_dir(out, name, force=force, inputs=inputs)
-    _write_config_used(out_dir, cfg, inputs)
-    with _Bars(_stderr()) as bars:
-        task = bars.add(name)
-        bars.start(task)
-        wall = time.time()
-        t0 = time.perf_counter()
-        result = exp.run(cfg, out_dir, quick=quick, progress=bars.callback(task))
-        seconds = time.perf_counter() - t0
-        bars.finish(task, name, seconds)
-    result = _check_result(result, out_dir, f"experiment {name}", wall)
+    command = _command_line(ctx, ["run", name])
+    with StagedDir(resolve_out(out, name), force=force, inputs=inputs, command=command) as stage:
+        out_dir = stage.path
+        _write_config_used(out_dir, cfg, inputs)
+        with _Bars(_stderr()) as bars:
+            task = bars.add(name)
+            bars.start(task)
+            wall = time.time()
+            t0 = time.perf_counter()
+            result = exp.run(cfg, out_dir, quick=quick, progress=bars.callback(task))
+            seconds = time.perf_counter() - t0
+            bars.finish(task, name, seconds)
+        result = _check_result(result, out_dir, f"experiment {name}", wall)
+        stage.done(name)
+    out_dir = stage.final
     console = _stdout()
     console.print(_metrics_table(f"{name} ({seconds:.1f} s)", exp.headlines, result.metrics))
     for note in result.notes:
@@ -84,7 +95,11 @@ def reproduce(
         list[str] | None, typer.Option("--only", help="Run only this experiment (repeatable).")
     ] = None,
     force: Annotated[
-        bool, typer.Option("--force", help="Write into a non-empty --out directory.")
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an existing --out directory (kept until the new one is complete).",
+        ),
     ] = False,
 ) -> None:
     """Run every experiment and write report.md, report.html and metrics.json."""
@@ -95,19 +110,25 @@ def reproduce(
         registry.module_path(n)  # unknown names fail before anything runs
     command = _command_line(ctx, ["reproduce"] + (["--quick"] if quick else []))
     started = datetime.now().astimezone()
-    out_dir = prepare_out_dir(out, "reproduce", force=force)
     runs: list[ExperimentRun] = []
     debug = _session(ctx).debug
     t_all = time.perf_counter()
-    with _Bars(_stderr()) as bars:
-        tasks = {n: bars.add(n) for n in names}
-        for n in names:
-            runs.append(_reproduce_one(n, out_dir / n, quick, bars, tasks[n], debug))
-    total = time.perf_counter() - t_all
-    info = RunInfo(command, __version__, started, total, quick)
-    write_metrics(out_dir, runs)
-    md, page = write_report(out_dir, runs, info)
-    (out_dir / "run.json").write_text(json.dumps(_run_doc(runs, info), indent=2) + "\n")
+    final = resolve_out(out, "reproduce")
+    with StagedDir(final, force=force, command=command) as stage:
+        out_dir = stage.path
+        with _Bars(_stderr()) as bars:
+            tasks = {n: bars.add(n) for n in names}
+            for n in names:
+                runs.append(_reproduce_one(n, out_dir / n, quick, bars, tasks[n], debug))
+                stage.done(n)
+        total = time.perf_counter() - t_all
+        info = RunInfo(command, __version__, started, total, quick)
+        write_metrics(out_dir, runs)
+        write_report(out_dir, runs, info)
+        (out_dir / "run.json").write_text(json.dumps(_run_doc(runs, info), indent=2) + "\n")
+        stage.done("report")
+    runs = [dataclasses.replace(r, out_dir=final / r.out_dir.name) for r in runs]  # moved
+    md, page = final / "report.md", final / "report.html"
     console = _stdout()
     console.print(_headline_table(runs))
     console.print(Text(f"report: {md}  {page}"))

@@ -17,7 +17,6 @@ from rich.text import Text
 from ..core.errors import ModelFileError, ParameterError
 from ..experiments import registry
 from .app import (
-    OutputExistsError,
     _Bars,
     _check_result,
     _has,
@@ -27,9 +26,10 @@ from .app import (
     _write_config_used,
     learn_app,
     load_experiment_config,
-    prepare_out_dir,
+    resolve_out,
     sim_app,
 )
+from .outputs import OutputExistsError, StagedDir
 
 
 def _task_module(task: str, attr: str) -> Any:
@@ -161,22 +161,26 @@ def _sim(
     cfg = load_experiment_config(exp, config)
     model = _load_task_model(task, model_path)
     inputs = [p for p in (config, model_path) if p is not None]
-    out_dir = prepare_out_dir(out, f"sim-{task}", force=force, inputs=inputs)
-    _write_config_used(out_dir, cfg, inputs)
-    with _Bars(_stderr()) as bars:
-        t = bars.add(f"sim {task}")
-        bars.start(t)
-        wall = time.time()
-        t0 = time.perf_counter()
-        result = simulate(model, cfg, out_dir, bars.callback(t))
-        seconds = time.perf_counter() - t0
-        bars.finish(t, f"sim {task}", seconds)
+    final = resolve_out(out, f"sim-{task}")
+    with StagedDir(final, force=force, inputs=inputs, command=f"sim {task}") as stage:
+        out_dir = stage.path
+        _write_config_used(out_dir, cfg, inputs)
+        with _Bars(_stderr()) as bars:
+            t = bars.add(f"sim {task}")
+            bars.start(t)
+            wall = time.time()
+            t0 = time.perf_counter()
+            result = simulate(model, cfg, out_dir, bars.callback(t))
+            seconds = time.perf_counter() - t0
+            bars.finish(t, f"sim {task}", seconds)
+        if result is not None:
+            result = _check_result(result, out_dir, f"{exp.module.__name__}.simulate_model", wall)
+        stage.done(f"sim {task}")
     console = _stdout()
     if result is not None:
-        result = _check_result(result, out_dir, f"{exp.module.__name__}.simulate_model", wall)
         shown = [h for h in exp.headlines if _has(result.metrics, h.key)]
         console.print(_metrics_table(f"sim {task} ({seconds:.1f} s)", shown, result.metrics))
-    console.print(Text(f"outputs: {out_dir}"))
+    console.print(Text(f"outputs: {final}"))
 
 
 _MODEL_IN = Annotated[Path, typer.Option("--model", "-m", help="Model file from `learn`.")]
@@ -185,7 +189,10 @@ _SIM_CONFIG = Annotated[
 ]
 _SIM_OUT = Annotated[Path | None, typer.Option("--out", "-o", help="Output directory.")]
 _FORCE_DIR = Annotated[
-    bool, typer.Option("--force", help="Write into a non-empty --out directory.")
+    bool,
+    typer.Option(
+        "--force", help="Replace an existing --out directory (kept until the new one is complete)."
+    ),
 ]
 
 

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import ModelFileError
+from .atomic import atomic_write
 
 FORMAT = "wmm-assist-model"
 _HEADER = "__header__"
@@ -59,8 +60,7 @@ def save_model(
     payload = dict(arrays)
     payload[_HEADER] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as fh:
-        np.savez(fh, **payload)
+    atomic_write(path, lambda fh: np.savez(fh, **payload))
     return path
 
 

@@ -7,13 +7,12 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..core.errors import RecordingError
+from .atomic import atomic_write
 from .recording import Recording
 
 FORMAT = "wmm-assist-recording"
@@ -54,12 +53,12 @@ def save_recording(
 
         table = pa.table({n: pa.array(rec[n], type=pa.float64()) for n in rec.names})
         table = table.replace_schema_metadata({_META_KEY: json.dumps(header).encode()})
-        _atomic_write(path, lambda fh: pq.write_table(table, fh))
+        atomic_write(path, lambda fh: pq.write_table(table, fh))
     else:
         text = _csv_text(rec)
-        _atomic_write(path, lambda fh: fh.write(text.encode()))
+        atomic_write(path, lambda fh: fh.write(text.encode()))
         meta_text = json.dumps({**header, "columns": rec.names}, indent=2) + "\n"
-        _atomic_write(sidecar_path(path), lambda fh: fh.write(meta_text.encode()))
+        atomic_write(sidecar_path(path), lambda fh: fh.write(meta_text.encode()))
     return path
 
 
@@ -83,17 +82,6 @@ def _cells(values: np.ndarray) -> list[str]:
     for i in np.flatnonzero(np.isnan(values)).tolist():
         cells[i] = ""
     return cells
-
-
-def _atomic_write(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 # -- loading ---------------------------------------------------------------------------------
