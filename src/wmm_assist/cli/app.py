@@ -45,6 +45,25 @@ class Session:
     argv: list[str] | None = None
 
 
+def _no_type_for_flags() -> None:
+    """Typer's help shows every option's type, ``--quick <bool>`` included, which reads as if
+    the flag took a value. Flags show no type (the one departure from Typer's look)."""
+    from typer.core import TyperOption
+
+    shown = TyperOption.display_type_rich
+    if getattr(shown, "_wmm_flags", False):
+        return
+
+    def display_type_rich(self, ctx):
+        return None if self.is_flag else shown(self, ctx)
+
+    display_type_rich._wmm_flags = True
+    TyperOption.display_type_rich = display_type_rich
+
+
+_no_type_for_flags()
+
+
 # -- the app ---------------------------------------------------------------------------------
 app = typer.Typer(
     name="wmm-assist",

@@ -12,9 +12,10 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.table import Table
 from rich.text import Text
 
-from ..core.errors import ModelFileError, ParameterError
+from ..core.errors import LearningError, ModelFileError, ParameterError
 from ..experiments import registry
 from .app import (
     _Bars,
@@ -71,7 +72,12 @@ def _learn_params(module: Any, config: Path | None) -> dict[str, Any]:
 
 
 def _learn(
-    task: str, recordings: Sequence[Path], out: Path, force: bool, config: Path | None = None
+    task: str,
+    recordings: Sequence[Path],
+    out: Path,
+    force: bool,
+    config: Path | None = None,
+    strict: bool = False,
 ) -> None:
     from ..io.schema import validate_recording
 
@@ -88,17 +94,81 @@ def _learn(
     if config is not None and Path(config).resolve() in (out.resolve(), target.resolve()):
         raise OutputExistsError(f"--out {out} is the config file")
     recs = [validate_recording(p, kind=task) for p in recordings]
+    for rec, p in zip(recs, recordings, strict=True):
+        rec.metadata.setdefault("source", str(p))
     module = _task_module(task, "learn_from_recordings")
     extra = _learn_params(module, config)
     model = module.learn_from_recordings(recs, **extra)
+    warnings = _learn_report(task, recs, model, extra)
+    if warnings and strict:
+        raise PoorFitError(
+            f"--strict: not saving the {task} model ({len(warnings)} warning(s): "
+            + "; ".join(warnings)
+            + ")"
+        )
     written = model.save(out)
     written = Path(written) if isinstance(written, str | Path) else target
     typer.echo(f"learned a {task} model from {len(recs)} recording(s): {written}")
 
 
+def _pct(x: float) -> str:
+    return f"{x:.1%}" if x == x else "-"
+
+
+class PoorFitError(LearningError):
+    """``learn --strict`` and the fit is poor or the recordings do not look like the task."""
+
+    exit_code = 9
+
+
+def _learn_report(task: str, recs: Sequence[Any], model: Any, extra: dict) -> list[str]:
+    """Print what was learned from each recording; return the warnings (also printed)."""
+    console = _stdout()
+    warnings: list[str] = []
+    if task == "walker":
+        from ..learning.dmp.gait_model import GaitModel
+        from ..skills.walker.diagnostics import diagnose_gait
+
+        if not isinstance(model, GaitModel):  # a task module of one's own: nothing to diagnose
+            return []
+
+        gait_params = next(iter(extra.values()), None)
+        diag = diagnose_gait(recs, model, gait_params)
+        table = Table(title=f"learned gait: period {diag.t_demo:.3f} s, speed {diag.m_dot_ave:.4f} m/s, "
+                            f"fit residual {diag.relative_residual:.1%} of the forcing term")  # fmt: skip
+        for col in ("recording", "s", "gaits", "period s", "period CV", "speed m/s",
+                    "dominant period s", "standing still"):  # fmt: skip
+            table.add_column(col, justify="left" if col == "recording" else "right")
+        for r in diag.recordings:
+            table.add_row(
+                Text(r.label), f"{r.duration:.1f}", str(r.n_gaits), f"{r.period_mean:.3f}",
+                _pct(r.period_cv), f"{r.speed_mean:.4f}", f"{r.period_acf:.3f}",
+                f"{r.still_fraction:.0%}",
+            )  # fmt: skip
+        console.print(table)
+        warnings = list(diag.warnings)
+    elif task == "comanip":
+        info = getattr(model, "info", {}) or {}
+        durations = info.get("mean_durations_s", {})
+        if durations:
+            steps = ", ".join(f"{k} {v:.2f} s" for k, v in durations.items())
+            console.print(Text(f"learned from {len(recs)} demonstration(s); mean steps: {steps}"))
+    err = _stderr()
+    for w in warnings:
+        err.print(Text(f"warning: {w}"), soft_wrap=True)
+    return warnings
+
+
 _RECS = Annotated[list[Path], typer.Argument(help="Recordings (.parquet or .csv).")]
 _MODEL_OUT = Annotated[Path, typer.Option("--out", "-o", help="Model file to write (.npz).")]
 _FORCE_MODEL = Annotated[bool, typer.Option("--force", help="Replace an existing model file.")]
+_STRICT = Annotated[
+    bool,
+    typer.Option(
+        "--strict",
+        help="Exit non-zero (and save nothing) when the fit is poor or a warning is given.",
+    ),
+]
 _LEARN_CONFIG = Annotated[
     Path | None, typer.Option("--config", "-c", help="TOML or YAML learning parameters.")
 ]
@@ -110,9 +180,10 @@ def learn_walker(
     out: _MODEL_OUT,
     config: _LEARN_CONFIG = None,
     force: _FORCE_MODEL = False,
+    strict: _STRICT = False,
 ) -> None:
-    """Learn the user's gait (Algorithm 1) from walker recordings."""
-    _learn("walker", recordings, out, force, config)
+    """Learn the user's gait (Algorithm 1) from walker recordings; report each recording's gaits."""
+    _learn("walker", recordings, out, force, config, strict)
 
 
 @learn_app.command("comanip")
@@ -121,9 +192,10 @@ def learn_comanip(
     out: _MODEL_OUT,
     config: _LEARN_CONFIG = None,
     force: _FORCE_MODEL = False,
+    strict: _STRICT = False,
 ) -> None:
     """Learn a co-manipulation skill (GMM/GMR + stiffness) from demonstrations."""
-    _learn("comanip", recordings, out, force, config)
+    _learn("comanip", recordings, out, force, config, strict)
 
 
 # -- sim -------------------------------------------------------------------------------------
