@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from wmm_assist.learning.dmp.gait_model import GaitModel
 
 from wmm_assist.experiments import walker_coupling, walker_dmp, walker_emergency
 from wmm_assist.experiments.base import Headline
 from wmm_assist.io.config import from_mapping, to_mapping
+from wmm_assist.learning.dmp.gait_model import GaitModel
 
 
 @pytest.fixture(scope="module")

@@ -1,9 +1,13 @@
 """What every experiment of Section 7 provides, so the CLI and the report can treat them alike.
 
-An experiment module defines a frozen config dataclass (defaults = the paper's set-up, validated)
-and a function ``run(config, out_dir, *, quick=False, progress=None) -> ExperimentResult``. It
-writes its time series, figures and ``metrics.json`` into ``out_dir`` via :func:`write_outputs`.
-The registry in :mod:`wmm_assist.experiments` maps the names used by ``wmm-assist run NAME``.
+An experiment is a package ``experiments/<name>/``: ``config.py`` (its frozen config dataclass,
+defaults = the paper's set-up, validated), ``metrics.py`` (pure functions: recordings and arrays
+in, numbers out; no simulation, no file IO), ``headlines.py`` (the report's rows and the notes,
+which only read the metrics) and ``run.py`` with
+``run(config, out_dir, *, quick=False, progress=None) -> ExperimentResult``, which composes the
+scenario, runs it, calls the metrics and writes the time series, figures and ``metrics.json``
+into ``out_dir`` via :func:`write_outputs`. The registry in :mod:`.registry` maps the names
+used by ``wmm-assist run NAME``.
 """
 
 from __future__ import annotations

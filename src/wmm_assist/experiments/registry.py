@@ -1,8 +1,10 @@
 """Find the experiments of Section 7 by the names ``wmm-assist run NAME`` uses.
 
-:data:`EXPERIMENTS` maps each command-line name to the module that implements it. A module is
-imported only when asked for (:func:`get`), so one missing or broken experiment never stops the
-others from running. What a module must provide is described in :mod:`.base`; the config class
+:data:`EXPERIMENTS` maps each command-line name to the package that implements it
+(``experiments/<name>/``: ``config``, ``run``, ``metrics``, ``headlines``; its ``__init__``
+re-exports ``run``, ``CONFIG_CLASS``, ``HEADLINES`` and, where there is one, ``simulate_model``).
+A package is imported only when asked for (:func:`get`), so one missing or broken experiment
+never stops the others from running. What a module must provide is described in :mod:`.base`; the config class
 is found as, in this order, the module attribute ``CONFIG_CLASS`` (or ``Config``), the type
 annotation of ``run``'s first parameter, or the one frozen dataclass of the module whose name
 ends in ``Config``.
@@ -22,7 +24,7 @@ from typing import Any
 from ..core.errors import ParameterError, WmmAssistError
 from .base import Headline
 
-#: Command-line name -> module path, in the order ``wmm-assist reproduce`` runs them.
+#: Command-line name -> package path, in the order ``wmm-assist reproduce`` runs them.
 EXPERIMENTS: dict[str, str] = {
     "walker-coupling": "wmm_assist.experiments.walker_coupling",
     "walker-dmp": "wmm_assist.experiments.walker_dmp",

@@ -1,0 +1,205 @@
+"""Co-manipulation metrics (pure): reached displacements and target errors, force and carry
+velocity MAE against the demonstrations, and the step split's timing errors. No simulation,
+no file IO.
+
+Recordings: ``tool_x/y/z`` (m), ``tool_vx/vy`` (m/s), ``demonstrator_fz`` (N, demonstrations),
+``ctrl_mode`` (1 lift, 2 carry, 3 lower), ``ctrl_f_est`` (N, eq 25), ``ctrl_vx_cmd`` and
+``ctrl_vy_cmd`` (m/s) (reproductions). Splits: :class:`~wmm_assist.skills.comanip.StepSplit`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...io.recording import Recording
+from ...skills.comanip import STEPS
+
+_GRID = 101
+GRAVITY = 9.81  # m/s^2, as the simulated people use
+
+
+def _resample(x: np.ndarray, n: int = _GRID) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, x.size)
+    return np.interp(np.linspace(0.0, 1.0, n), s, x)
+
+
+def _window(rec: Recording, mode: float, axis: str, target: float, onset: float = 0.03):
+    """Samples of a reproduction step: in ``mode``, after the motion onset."""
+    m = np.flatnonzero(rec["ctrl_mode"] == mode)
+    if m.size == 0:
+        return None
+    pos = np.asarray(rec[f"tool_{axis}"])
+    d = pos[m] - pos[m[0]]
+    moved = np.flatnonzero(np.abs(d) > onset * abs(target))
+    if moved.size == 0:
+        return None
+    return m[moved[0]], m[-1] + 1
+
+
+def step_forces(demos: list[Recording], splits, step: str) -> np.ndarray:
+    """Demonstrator force (N) over ``step``, each demo on normalised time, (n_demos, GRID)."""
+    out = []
+    for rec, sp in zip(demos, splits, strict=True):
+        a, b = sp.bounds(step)
+        out.append(_resample(np.asarray(rec["demonstrator_fz"][a:b])))
+    return np.array(out)
+
+
+def _progress_profile(vel: np.ndarray, d: np.ndarray, goal: np.ndarray, grid: np.ndarray):
+    s = d @ goal / float(goal @ goal)
+    s = np.maximum.accumulate(s)
+    keep = np.concatenate(([True], np.diff(s) > 1e-9))
+    return np.column_stack([np.interp(grid, s[keep], vel[keep, i]) for i in range(2)])
+
+
+def carry_profiles(demos, splits, goal: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Demonstrated carry velocity (m/s) vs progress ``grid``, shape (n_demos, G, 2)."""
+    out = []
+    for rec, sp in zip(demos, splits, strict=True):
+        a, b = sp.bounds("carry")
+        pos = rec.stack(["tool_x", "tool_y"])[a:b]
+        vel = rec.stack(["tool_vx", "tool_vy"])[a:b]
+        out.append(_progress_profile(vel, pos - pos[0], goal, grid))
+    return np.array(out)
+
+
+TARGET_AXES = ("lift", "carry_x", "carry_y", "lower")
+
+
+def target_errors(targets, reached_: dict) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Reached displacements (4,) m, their relative errors (4,) and the metrics entries.
+
+    ``targets``: (lift dz, carry dx, carry dy, lower |dz|) m; ``reached_``: the controller's
+    record. The lower's destination is the table when the table was nearer than the lower
+    target at the start of the lower (``lower_to_table``): the object cannot go below it, so
+    its error is measured to the table (relative to the lower target all the same).
+    ``target_error_printed_rel`` keeps the error to the printed lower target.
+    """
+    tg = np.asarray(targets, dtype=float)
+    reached = np.array([reached_.get("lift", math.nan),
+                        *reached_.get("carry", (math.nan, math.nan)),
+                        reached_.get("lower", math.nan)])  # fmt: skip
+    printed = np.abs(reached - tg) / np.abs(tg)
+    goal = tg.copy()
+    to_table = reached_.get("lower_to_table", math.inf)
+    goal[3] = min(tg[3], to_table)
+    rel = np.abs(reached - goal) / np.abs(tg)
+
+    def as_dict(v):
+        return dict(zip(TARGET_AXES, (float(x) for x in v), strict=True))
+
+    def worst(v):
+        return float(np.max(v)) if np.all(np.isfinite(v)) else math.inf
+
+    return (
+        reached,
+        rel,
+        {
+            "lower_destination_m": float(goal[3]),
+            "target_error_rel": as_dict(rel),
+            "target_error_max_rel": worst(rel),
+            "target_error_printed_rel": as_dict(printed),
+            "target_error_printed_max_rel": worst(printed),
+        },
+    )
+
+
+def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
+    """Reached displacements, target errors, force and velocity MAE (docs/equations.md).
+
+    ``config``: anything with ``targets`` (lift dz, carry dx, carry dy, lower |dz|), m;
+    ``demos``/``splits``: the demonstrations and their step splits; ``rep``: the reproduction;
+    ``ctl``: anything with the controller's record ``reached_`` (dict) and ``fault`` (str).
+    Force MAE: the reproduced ``f_est`` against the mean demonstrated force at the same
+    displacement from the step's start, relative to the peak demonstrated force; velocity MAE:
+    the measured carry velocity against the mean demonstrated one on a common progress grid,
+    relative to the largest commanded velocity, worst axis. A step that never started or
+    never moved gives ``inf`` for its MAE entries.
+    """
+    tg = np.asarray(config.targets)
+    reached, rel, errors = target_errors(tg, ctl.reached_)
+    out = {
+        "lift_reached_m": reached[0], "carry_reached_x_m": reached[1],
+        "carry_reached_y_m": reached[2], "lower_reached_m": reached[3],
+        **errors,
+        "step_end": {s: ctl.reached_.get(f"{s}_end", "not reached") for s in STEPS},
+        "fault": ctl.fault,
+    }  # fmt: skip
+    # force: reproduced f_est vs the mean demonstrated force at the same displacement (the
+    # headline, eq 25 is a function of position); on normalised step time as well
+    f_pos, f_time, f_rel, f_peak = {}, {}, {}, {}
+    for step, code, target in (("lift", 1.0, tg[0]), ("lower", 3.0, tg[3])):
+        w = _window(rep, code, "z", target)
+        if w is None:
+            f_pos[step] = f_time[step] = f_rel[step] = math.inf
+            continue
+        f_rep = np.asarray(rep["ctrl_f_est"][w[0] : w[1]])
+        demo_t = step_forces(demos, splits, step).mean(axis=0)
+        f_time[step] = float(np.mean(np.abs(_resample(f_rep) - demo_t)))
+        # displacement from the step's start (where the controller's dz is zero), not from
+        # the motion onset: f_est is eq 25 at that displacement
+        z0 = rep["tool_z"][np.flatnonzero(rep["ctrl_mode"] == code)[0]]
+        zr = np.abs(np.asarray(rep["tool_z"][w[0] : w[1]]) - z0)
+        prof = []
+        for rec, sp in zip(demos, splits, strict=True):
+            a, b = sp.bounds(step)
+            zd = np.abs(np.asarray(rec["tool_z"][a:b]) - rec["tool_z"][a])
+            fd = np.asarray(rec["demonstrator_fz"][a:b])
+            order = np.argsort(zd, kind="stable")
+            prof.append(np.interp(zr, zd[order], fd[order]))
+        demo_z = np.mean(prof, axis=0)
+        f_pos[step] = float(np.mean(np.abs(f_rep - demo_z)))
+        f_peak[step] = float(np.max(np.abs(demo_t)))
+        f_rel[step] = f_pos[step] / f_peak[step]
+    worst = max(f_rel, key=lambda k: f_rel[k])
+    out.update(force_mae_N=f_pos[worst], force_mae_rel=f_rel[worst], force_mae_step=worst,
+               force_mae_by_step_N=f_pos, force_mae_time_aligned_N=f_time,
+               max_support_force_N=f_peak)  # fmt: skip
+    # velocity: reproduced (measured) carry velocity vs the mean demonstrated, by progress
+    goal = tg[1:3]
+    w = _window(rep, 2.0, "x", tg[1])
+    if w is None:
+        out.update(velocity_mae_mps=math.inf, velocity_mae_rel=math.inf)
+        return out
+    pos = rep.stack(["tool_x", "tool_y"])
+    d = pos[w[0] : w[1]] - pos[np.flatnonzero(rep["ctrl_mode"] == 2.0)[0]]
+    s_end = float(np.max(d @ goal / float(goal @ goal)))
+    grid = np.linspace(0.02, max(0.05, min(0.98, s_end - 0.02)), _GRID)
+    demo_v = carry_profiles(demos, splits, goal, grid).mean(axis=0)
+    rep_v = _progress_profile(rep.stack(["tool_vx", "tool_vy"])[w[0] : w[1]], d, goal, grid)
+    cmd = rep.stack(["ctrl_vx_cmd", "ctrl_vy_cmd"])[w[0] : w[1]]
+    mae = np.mean(np.abs(rep_v - demo_v), axis=0)
+    vmax = np.max(np.abs(cmd), axis=0)
+    relv = mae / vmax
+    k = int(np.argmax(relv))
+    out.update(
+        velocity_mae_mps=float(mae[k]), velocity_mae_rel=float(relv[k]),
+        velocity_mae_axis="xy"[k], velocity_mae_by_axis_mps={"x": mae[0], "y": mae[1]},
+        max_commanded_velocity_mps={"x": vmax[0], "y": vmax[1]},
+    )  # fmt: skip
+    return out
+
+
+def split_errors(splits, plans) -> dict:
+    """Largest |detected - ground truth| boundary time per step (s), and overall."""
+    errs = {s: 0.0 for s in STEPS}
+    for sp, plan in zip(splits, plans, strict=True):
+        for s in STEPS:
+            a, b = plan.step_bounds(s)
+            ta, tb = sp.times[s]
+            errs[s] = max(errs[s], abs(ta - a), abs(tb - b))
+    return {**{f"{s}_s": v for s, v in errs.items()}, "max_s": max(errs.values())}
+
+
+def skill_metrics(skill, mass: float, share: float) -> dict:
+    """What the learned skill says about the demonstrations: ``demo_displacement_mean_m``
+    (the mean step displacements, m), ``stiffness_residual_rms_N`` (virtual-spring fit) and
+    ``stable_support_force_N`` (the robot end's share of the weight, ``share m g``, N).
+    ``skill``: anything with ``targets`` and ``info["residual_rms_N"]`` (a ComanipModel)."""
+    return {
+        "demo_displacement_mean_m": [float(v) for v in skill.targets],
+        "stable_support_force_N": float(share * mass * GRAVITY),
+        "stiffness_residual_rms_N": skill.info["residual_rms_N"],
+    }

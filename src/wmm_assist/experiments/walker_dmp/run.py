@@ -1,0 +1,187 @@
+"""Figs 7, 8, 10: learning a gait (Algorithm 1) and personalisation (Algorithm 2), Sec. 7.2.
+
+Learning phase: the walker under the learning-phase admittance (Lambda_x = 40 N s^2/m,
+Upsilon_x = 80 N s/m), three demonstrations (same user, seeds differ: lean phase and sensor
+noise), automatic gait segmentation and the DMP fit -> :class:`GaitModel`.
+
+Personalisation: the proposed VAC alone against the cooperative DMP (on top of the same VAC),
+each run until the base has travelled ``distance`` (3.2 m); the user's effort and the loop
+analysis are in :mod:`.metrics`. With ``compare_velocity_path`` the opt-in
+``xf_path="velocity"`` reading is run too (``dmp_alt_*`` metrics, informational; the headline
+numbers stay the paper's eq 17).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from ...core.errors import ParameterError
+from ...io.config import to_mapping
+from ...learning.dmp.cooperative import PhaseSyncParams
+from ...learning.dmp.gait_model import GaitModel
+from ...report import figures_walker as figs
+from ...skills.walker import learn_from_recordings
+from ..base import ExperimentResult, Progress, write_outputs
+from ..walker_lab import WalkerLab, sub_progress
+from ..walker_metrics import arm_rates_max
+from .config import DmpConfig
+from .headlines import effort_notes, gait_notes, loop_notes, sweep_notes
+from .metrics import (
+    effort_metrics,
+    gait_metrics,
+    loop_metrics,
+    no_sync_metrics,
+    sweep_summary,
+)
+
+
+def learn(config: DmpConfig, lab: WalkerLab, progress=None, lo: float = 0.0, hi: float = 0.5):
+    """The learning phase: demonstrations and Algorithm 1; returns (recordings, model)."""
+    demos = []
+    n = len(config.demo_seeds)
+    for k, seed in enumerate(config.demo_seeds):
+        ctrl = lab.controller("learning", vac_params=config.learning_vac)
+        demos.append(
+            lab.run(
+                ctrl, config.user, duration=config.demo_duration, seed=seed,
+                progress=sub_progress(
+                    progress, lo + (hi - lo) * k / n, lo + (hi - lo) * (k + 1) / n,
+                    f"demonstration {k + 1}",
+                ),
+                metadata={"experiment": "walker-dmp", "phase": "learning", "seed": seed},
+            )
+        )  # fmt: skip
+    return demos, learn_from_recordings(demos, config.gait)
+
+
+def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=None, lo=0.5):
+    """VAC alone and the cooperative DMP over the same distance (and, with
+    ``compare_velocity_path``, the opt-in ``"velocity"`` reading as ``"dmp_alt"``); returns
+    the recordings by name."""
+    runs = [("vac", "vac", config.options), ("dmp", "dmp", config.options)]
+    if config.compare_no_sync and config.dmp.phase_sync.enabled:
+        runs.append(("dmp_no_sync", "dmp", config.options))
+    if config.compare_velocity_path:
+        runs.append(("dmp_alt", "dmp", replace(config.options, xf_path="velocity")))
+    recs = {}
+    n = len(runs)
+    for k, (name, mode, options) in enumerate(runs):
+        ctrl = lab.controller(
+            mode, vac_params=config.vac, model=model if mode == "dmp" else None,
+            dmp_params=(replace(config.dmp, phase_sync=PhaseSyncParams.off())
+                        if name == "dmp_no_sync" else config.dmp),
+            dmp_options=options,
+        )  # fmt: skip
+        a = lo + (1.0 - lo) * 0.9 * k / n
+        b = lo + (1.0 - lo) * 0.9 * (k + 1) / n
+        recs[name] = lab.run(
+            ctrl, config.user, duration=config.max_duration, seed=config.seed,
+            distance=config.distance, progress=sub_progress(progress, a, b, f"{name} run"),
+            metadata={"experiment": "walker-dmp", "phase": "personalisation", "mode": name,
+                      "xf_path": options.xf_path},
+        )  # fmt: skip
+    return recs
+
+
+def phase_sweep(config: DmpConfig, lab: WalkerLab, progress=None) -> dict[str, float]:
+    """Rerun learning and personalisation with the user's gait started at each phase of
+    ``config.phase_sweep``; the ``phase_sweep_*`` metrics (:func:`.metrics.sweep_summary`)."""
+    per_run = []
+    for phase in config.phase_sweep:
+        cfg = replace(
+            config, user=replace(config.user, gait_phase=phase), compare_velocity_path=False
+        )
+        _, model = learn(cfg, lab)
+        recs = personalise(cfg, model, lab)
+        m = effort_metrics(recs["vac"], recs["dmp"])
+        if "dmp_no_sync" in recs:
+            m.update(no_sync_metrics(recs["vac"], recs["dmp_no_sync"]))
+        per_run.append(m)
+        if progress is not None:
+            progress(0.9, f"phase sweep {phase:.2f}")
+    return sweep_summary(per_run)
+
+
+def run(
+    config: DmpConfig | None = None,
+    out_dir: Path | str = "walker-dmp",
+    *,
+    quick: bool = False,
+    progress: Progress | None = None,
+) -> ExperimentResult:
+    """Learning phase, Algorithm 1, personalisation against the VAC; Figs 7, 8, 10."""
+    config = config or DmpConfig()
+    if quick:
+        config = config.quick()
+    out_dir = Path(out_dir)
+    wall = time.perf_counter()
+    lab = WalkerLab()
+    demos, model = learn(config, lab, progress, 0.0, 0.45)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    model.save(out_dir / "gait_model.npz")
+    recs = personalise(config, model, lab, progress, 0.45)
+    metrics = effort_metrics(recs["vac"], recs["dmp"])
+    metrics.update(loop_metrics(config, model, recs))
+    metrics.update(gait_metrics(model, config.user))
+    metrics["arm_rate_max_radps"] = max(
+        metrics["arm_rate_max_radps"], *(arm_rates_max(d) for d in demos)
+    )
+    if config.phase_sweep:
+        metrics.update(phase_sweep(config, lab, progress))
+    notes = effort_notes(metrics) + loop_notes(metrics) + sweep_notes(metrics)
+    notes += gait_notes(metrics)
+    if progress is not None:
+        progress(0.95, "figures")
+    figures = [
+        figs.fig7_gaits(demos, model, out_dir / "fig7_gaits.png", config.gait.segment),
+        figs.fig8_attractors(recs["dmp"], model, out_dir / "fig8_attractors.png"),
+        figs.fig10_compare(recs["vac"], recs["dmp"], out_dir / "fig10_compare.png"),
+    ]
+    notes.append(f"wall time {time.perf_counter() - wall:.1f} s")
+    series = {f"demo_{i + 1}": d for i, d in enumerate(demos)}
+    series.update({f"personalise_{k}": r for k, r in recs.items()})
+    result = ExperimentResult(
+        name="walker-dmp", metrics=metrics, series=series, figures=figures, notes=notes,
+        config={**to_mapping(config), "quick": quick},
+    )  # fmt: skip
+    write_outputs(result, out_dir)
+    if progress is not None:
+        progress(1.0, "done")
+    return result
+
+
+def simulate_model(
+    model: GaitModel,
+    config: DmpConfig | None = None,
+    out_dir: Path | str = "sim-walker",
+    progress: Progress | None = None,
+) -> ExperimentResult:
+    """Personalisation phase with a given learned gait (``wmm-assist sim walker --model``)."""
+    if not isinstance(model, GaitModel):
+        raise ParameterError("model", model, "a GaitModel (wmm-assist learn walker)")
+    config = config or DmpConfig()
+    out_dir = Path(out_dir)
+    wall = time.perf_counter()
+    lab = WalkerLab()
+    recs = personalise(config, model, lab, progress, 0.0)
+    metrics = effort_metrics(recs["vac"], recs["dmp"])
+    metrics.update(loop_metrics(config, model, recs))
+    metrics["gait_period_s"] = model.t_demo
+    metrics["gait_speed_mps"] = model.m_dot_ave
+    notes = effort_notes(metrics) + loop_notes(metrics)
+    figures = [
+        figs.fig8_attractors(recs["dmp"], model, out_dir / "fig8_attractors.png"),
+        figs.fig10_compare(recs["vac"], recs["dmp"], out_dir / "fig10_compare.png"),
+    ]
+    notes.append(f"wall time {time.perf_counter() - wall:.1f} s")
+    result = ExperimentResult(
+        name="sim-walker", metrics=metrics,
+        series={f"personalise_{k}": r for k, r in recs.items()},
+        figures=figures, notes=notes, config=to_mapping(config),
+    )  # fmt: skip
+    write_outputs(result, out_dir)
+    if progress is not None:
+        progress(1.0, "done")
+    return result
