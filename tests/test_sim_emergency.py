@@ -20,8 +20,8 @@ def robot():
 def spin_up(robot, rate=8.0):
     robot.reset(presets.q_full(presets.WALKER_ARM_Q))
     h = robot.model.opt.timestep
-    robot.send(Command(wheel_rates=np.full(4, rate)))
-    for _ in range(200):
+    for _ in range(200):  # a command every 10 ms, as a controller sends them (watchdog fed)
+        robot.send(Command(wheel_rates=np.full(4, rate)))
         robot.advance(h, 10)
     np.testing.assert_allclose(robot.read().wheel_rates, rate)
     return h

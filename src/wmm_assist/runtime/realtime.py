@@ -12,9 +12,11 @@ periods passed, those ticks are skipped (never run in a burst) and each counts a
 
 Ending: after ``duration``, when ``stop_when(state)`` is true, on repeated misses, or on
 SIGINT/SIGTERM (handlers installed while the loop runs in the main thread, the previous ones
-restored after). Every end but ``duration``/``stop_when`` sends a zero command with
-``emergency=True`` and holds it (re-sent every period, so a robot-side watchdog stays fed) for
-``hold_s``; then the log is closed and one line is printed. A second signal cuts the hold short.
+restored after). ``duration``/``stop_when`` end with one zero command (normal deceleration);
+every other end sends a zero command with ``emergency=True`` and holds it (re-sent every period,
+so a robot-side watchdog stays fed) for ``hold_s``; an exception escaping the loop (not the
+controller's: the tick catches those) sends the emergency zero command and is re-raised. Then
+the log is closed and one line is printed. A second signal cuts the hold short.
 
 Log rows (with ``log=PATH``): :data:`~wmm_assist.runtime.columns.ROBOT_COLUMNS` from the state
 read at the tick and the command sent from it, the controller's ``signals()`` as ``ctrl_<key>``,
@@ -117,7 +119,7 @@ def run_realtime(
     signals = getattr(controller, "signals", None)
     loop_events: list[tuple[float, str, str]] = []
     stream: StreamingLog | None = None
-    ctrl_keys: list[str] = []  # the controller's signal keys of the first logged tick
+    ctrl_keys: list[str] = []  # the controller's signal keys before the first tick
     jitter, execs = array("d"), array("d")
     requested: list[str] = []  # signal names, set by the handlers
     seen = {"tick": 0, "ctrl": 0, "loop": 0}
@@ -223,8 +225,10 @@ def run_realtime(
             if stop_when is not None and state is not None and stop_when(state):
                 reason = "stop_when"
                 break
-        if reason not in ("duration", "stop_when"):
-            k = _hold_zero(robot, t0, k, period, hold_s, clock, sleep, spin_s, requested, reason)
+        if reason in ("duration", "stop_when"):
+            _safe_zero(robot, emergency=False)  # a normal end: a controlled stop
+        else:
+            _hold_zero(robot, t0, k, period, hold_s, clock, sleep, spin_s, requested)
     except BaseException:
         _safe_zero(robot)
         raise
@@ -290,21 +294,21 @@ def _wait(due: float, clock, sleep, spin_s: float) -> None:
             pass
 
 
-def _hold_zero(robot, t0, k, period, hold_s, clock, sleep, spin_s, requested, reason) -> int:
+def _hold_zero(robot, t0, k, period, hold_s, clock, sleep, spin_s, requested) -> None:
     """Send a zero command every period for ``hold_s`` (a new signal cuts it short)."""
     n_signals = len(requested)
     end = clock() + hold_s
     while True:
         _safe_zero(robot)
         if clock() >= end or len(requested) > n_signals:
-            return k
+            return
         k = max(k + 1, int((clock() - t0) / period) + 1)
         _wait(t0 + k * period, clock, sleep, spin_s)
 
 
-def _safe_zero(robot) -> None:
+def _safe_zero(robot, emergency: bool = True) -> None:
     try:
-        robot.send(stop_command(True))
+        robot.send(stop_command(emergency))
     except Exception:
         pass  # the robot-side watchdog is the last line
 

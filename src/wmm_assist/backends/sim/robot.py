@@ -15,6 +15,12 @@ Emergency deceleration: a command with ``emergency=True`` asks for the base's pr
 mecanum base on indoor floors, against the normal 1 m/s^2 comfort limit) for that command, but
 only while the command slows the wheels down (``|w_cmd| <= |w_now|``, max norm); a command that
 speeds them up keeps the normal limit. A real driver maps the flag to the base's protective stop.
+
+Command watchdog (:mod:`wmm_assist.runtime.watchdog`): with no new :meth:`SimRobot.send` for more
+than ``watchdog.timeout_s`` (default 50 ms) of simulated time, the robot replaces the held
+command by a zero command with ``emergency=True`` (a protective stop of the base, the arm's rates
+zero) within one physics step of the deadline, flags it (``robot.watchdog.tripped``) and records
+an event; the next command resumes. A controller sending every 10 ms never trips it.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from ...core.types import Command, RobotState
 from ...core.validation import finite_array, positive
 from ...robot.mecanum import MecanumKinematics
 from ...robot.spec import ARM_VELOCITY_LIMITS
+from ...runtime.watchdog import DEFAULT_WATCHDOG, CommandWatchdog, WatchdogConfig
 from ...safety.limits import EMERGENCY_DECEL
 from ...sim.scene import Scene
 from ...sim.sensor import SimulatedFTSensor
@@ -57,6 +64,13 @@ class SimRobot:
         Straight-line deceleration (m/s^2, > 0) a command with ``emergency=True`` may use;
         ``emergency_accel_limit = max(emergency_decel / wheel_radius, wheel_accel_limit)``
         (rad/s^2), never below the normal limit.
+    watchdog : WatchdogConfig or None
+        The command watchdog (default: 50 ms, emergency stop); None turns it off.
+
+    Attributes
+    ----------
+    watchdog : CommandWatchdog or None
+        Its state: ``tripped``, ``trips``, ``events`` (simulated time).
     """
 
     def __init__(
@@ -64,6 +78,7 @@ class SimRobot:
         scene: Scene,
         sensor: SimulatedFTSensor | None = None,
         emergency_decel: float = EMERGENCY_DECEL,
+        watchdog: WatchdogConfig | None = DEFAULT_WATCHDOG,
     ):
         self.scene = scene
         self.model, self.data = scene.model, scene.data
@@ -112,6 +127,7 @@ class SimRobot:
         self._vel_swap = np.array([3, 4, 5, 0, 1, 2])  # [angular, linear] -> [linear, angular]
         self._qlo_list, self._qhi_list = self._qlo.tolist(), self._qhi.tolist()
         self._site_cache: dict[str, tuple] = {}
+        self.watchdog = CommandWatchdog(watchdog) if watchdog is not None else None
         self.reset(np.zeros(10))
 
     # -- life cycle ----------------------------------------------------------------------------
@@ -143,6 +159,8 @@ class SimRobot:
         mujoco.mj_forward(self.model, d)
         self.sensor.reset(seed)
         self._sample_sensor()
+        if self.watchdog is not None:
+            self.watchdog.reset(float(d.time))
 
     @property
     def t(self) -> float:
@@ -164,10 +182,35 @@ class SimRobot:
         self._wheel_cmd, self._wheel_cmd_list = w, w_list
         self._arm_cmd, self._arm_cmd_list = a, a_list
         self._emergency = bool(command.emergency)
+        if self.watchdog is not None:
+            self.watchdog.feed(float(self.data.time))
 
     def advance(self, dt: float, n_steps: int) -> None:
         """Hold the current command for ``n_steps`` physics steps of ``dt`` (external forces
-        already set by :meth:`apply_force`)."""
+        already set by :meth:`apply_force`); the watchdog's stop replaces it from the first physics
+        step that ends past the watchdog's deadline."""
+        wd = self.watchdog
+        if wd is not None and not wd.tripped:
+            t = float(self.data.time)
+            late = t + dt * n_steps - wd.deadline()
+            if late > 1e-9:  # the deadline passes in this interval: stop after the step past it
+                k = min(n_steps, max(0, math.ceil((wd.deadline() - t) / dt - 1e-9)))
+                if k > 0:
+                    self._advance(dt, k)
+                wd.trip(float(self.data.time))
+                self._hold_stop(wd)
+                if n_steps > k:
+                    self._advance(dt, n_steps - k)
+                return
+        self._advance(dt, n_steps)
+
+    def _hold_stop(self, wd: CommandWatchdog) -> None:
+        stop = wd.stop_command()
+        self._wheel_cmd, self._wheel_cmd_list = stop.wheel_rates, [0.0] * 4
+        self._arm_cmd, self._arm_cmd_list = stop.arm_rates, [0.0] * 7
+        self._emergency = stop.emergency
+
+    def _advance(self, dt: float, n_steps: int) -> None:
         d = self.data
         # wheel acceleration limit, uniform scaling keeps the twist direction
         w_cmd, w_now = self._wheel_cmd_list, self._wheel_now_list

@@ -4,11 +4,18 @@ and a log of every signal.
 Rates (defaults): physics 1 kHz (the scene's step), people 100 Hz (their forces are held between
 their steps), controller 100 Hz. The F/T sensor has its own rate and latency
 (:mod:`wmm_assist.sim.sensor`). The log has one row per controller tick.
+
+The controller tick is the runtime's (:class:`wmm_assist.runtime.tick.Tick`, the same code that
+:func:`wmm_assist.runtime.run_realtime` runs on hardware): a command that is not finite or of the
+wrong shape, or an exception from the controller, sends a zero command and records a
+``runtime:<code>`` event instead of ending the run. The robot's command watchdog
+(:class:`~wmm_assist.backends.sim.robot.SimRobot`) runs in simulated time; a controller slower
+than the watchdog allows (period above its timeout) gets the timeout widened to two periods for
+the run, so the simulation studies the controller, not the watchdog.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,6 +26,9 @@ from ...core.errors import ParameterError
 from ...core.types import Command, Controller, RobotState
 from ...core.validation import positive
 from ...io.recording import Recording, RecordingBuilder
+from ...runtime.columns import ROBOT_COLUMNS
+from ...runtime.columns import robot_values as _robot_values
+from ...runtime.tick import Tick
 from ...sim.people.person import PointState
 from .robot import SimRobot
 
@@ -84,6 +94,22 @@ class Simulation:
             c.person.reset(seed + 1000 * (i + 1))
         if hasattr(controller, "reset"):
             controller.reset()
+        ticker = Tick(robot, controller, self.dt_control)
+        wd = getattr(robot, "watchdog", None)
+        timeout = None if wd is None else wd.timeout_s
+        if wd is not None and self.dt_control > timeout - 1e-9:  # see the module's docstring
+            wd.timeout_s = 2.0 * self.dt_control
+        try:
+            return self._run(controller, ticker, duration, schedule, progress, stop_when, metadata)
+        finally:
+            if wd is not None:
+                wd.timeout_s = timeout
+
+    def _run(
+        self, controller, ticker, duration, schedule, progress, stop_when, metadata
+    ) -> Recording:
+        robot = self.robot
+        tick_fn = ticker.step
         pending = sorted(schedule, key=lambda e: e[0])
         builder: RecordingBuilder | None = None
         forces = {c.name: np.zeros(3) for c in self.contacts}
@@ -92,7 +118,7 @@ class Simulation:
         n_ticks = int(round(duration / self.dt_control))
         # the per-step loop's constants, looked up once
         h = robot.model.opt.timestep
-        n_physics, dt_people, dt_control = self.physics_per_people, self.dt_people, self.dt_control
+        n_physics, dt_people = self.physics_per_people, self.dt_people
         people = [(c.name, c.person, c.state_site, tuple(c.sites())) for c in self.contacts]
         signals = getattr(controller, "signals", None)
         first_sig: list | None = None  # the first row's raw person/controller keys (fast path)
@@ -102,8 +128,7 @@ class Simulation:
             t = robot.t
             while pending and pending[0][0] <= t + 1e-9:
                 pending.pop(0)[1]()
-            cmd = controller.step(dt_control, state)
-            robot.send(cmd)
+            cmd = tick_fn(state)  # controller step, command check, send (runtime.tick)
             for _ in range(self.people_per_control):
                 robot.clear_forces()
                 tp = robot.t
@@ -151,6 +176,9 @@ class Simulation:
         if progress is not None:
             progress(1.0)
         events.extend(getattr(controller, "events", ()))
+        events.extend(ticker.events)
+        if getattr(robot, "watchdog", None) is not None:
+            events.extend(robot.watchdog.events)
         for t_ev, name, detail in sorted(events, key=lambda e: e[0]):
             builder.add_event(t_ev, name, detail)
         return builder.build(metadata=metadata or {})
@@ -173,25 +201,6 @@ class Simulation:
         for key, val in ctrl.items():
             row[f"ctrl_{key}"] = float(val)
         return row
-
-
-def _robot_values(s: RobotState, cmd: Command) -> list[float]:
-    """The values of :data:`ROBOT_COLUMNS` for one row, in order."""
-    q, qd = s.q, s.q_dot
-    x, y, yaw = q[:3].tolist()
-    vx, vy, wz = qd[:3].tolist()
-    c, sn = math.cos(yaw), math.sin(yaw)
-    w = s.wrench_world if s.wrench_world is not None else _NAN6
-    # base velocity in the base frame, as in the recording schema (and a ROS Odometry twist)
-    values = [s.t, x, y, yaw, c * vx + sn * vy, -sn * vx + c * vy, wz]
-    values += q[3:].tolist()
-    values += s.arm_torque.tolist()
-    values += np.asarray(cmd.wheel_rates, dtype=float).tolist()
-    values += np.asarray(cmd.arm_rates, dtype=float).tolist()
-    values += s.tool_pos.tolist()
-    values += s.tool_vel[:3].tolist()
-    values += w.tolist()
-    return values
 
 
 _NUMERIC = (bool, int, float, np.floating)
@@ -219,19 +228,6 @@ def _dynamic_values(forces, plogs, signals) -> tuple[list, list[float], dict | N
         sig += ctrl
         values += map(float, ctrl.values())
     return sig, values, ctrl
-
-
-_NAN6 = np.full(6, np.nan)
-#: The robot's columns of every log, in order (units: recording schema, docs/recording-schema.md)
-ROBOT_COLUMNS = (
-    "t", "base_x", "base_y", "base_yaw", "base_vx", "base_vy", "base_wz",
-    *(f"joint_{i}" for i in range(1, 8)),
-    *(f"tau_{i}" for i in range(1, 8)),
-    "wheel_FL", "wheel_FR", "wheel_RL", "wheel_RR",
-    *(f"cmd_joint_{i}" for i in range(1, 8)),
-    "tool_x", "tool_y", "tool_z", "tool_vx", "tool_vy", "tool_vz",
-    "fx", "fy", "fz", "tx", "ty", "tz",
-)  # fmt: skip
 
 
 def check_duration(name: str, value: float, low: float, high: float) -> float:
