@@ -145,13 +145,17 @@ class Hold:
         return self.cmd
 
 
-@pytest.mark.parametrize("hz", [100.0, 10.0])
+@pytest.mark.parametrize("hz", [100.0, 25.0])
 def test_simulation_never_trips_the_watchdog(robot, hz):
     cmd = Command(np.full(4, 2.0), np.zeros(7))
-    timeout = robot.watchdog.timeout_s
     rec = Simulation(robot, rates=Rates(control_hz=hz)).run(
         Hold(cmd), 1.0, presets.q_full(presets.WALKER_ARM_Q)
     )
     assert robot.watchdog.trips == 0 and rec.events == []
     assert rec["wheel_FL"][-1] == 2.0
-    assert robot.watchdog.timeout_s == timeout  # a widened timeout is restored after the run
+
+
+def test_a_controller_slower_than_the_watchdog_is_refused(robot):
+    # a 10 Hz controller would be stopped by a 50 ms watchdog every tick on the real robot
+    with pytest.raises(ParameterError, match="control_hz.*20 Hz"):
+        Simulation(robot, rates=Rates(control_hz=10.0))

@@ -9,9 +9,9 @@ The controller tick is the runtime's (:class:`wmm_assist.runtime.tick.Tick`, the
 :func:`wmm_assist.runtime.run_realtime` runs on hardware): a command that is not finite or of the
 wrong shape, or an exception from the controller, sends a zero command and records a
 ``runtime:<code>`` event instead of ending the run. The robot's command watchdog
-(:class:`~wmm_assist.backends.sim.robot.SimRobot`) runs in simulated time; a controller slower
-than the watchdog allows (period above its timeout) gets the timeout widened to two periods for
-the run, so the simulation studies the controller, not the watchdog.
+(:class:`~wmm_assist.backends.sim.robot.SimRobot`) runs in simulated time, as it would on the
+real robot: a controller whose period is not shorter than the watchdog's timeout is refused
+(a real WMM would stop it every tick), naming the rate and the allowed range.
 """
 
 from __future__ import annotations
@@ -71,6 +71,14 @@ class Simulation:
         )
         self.dt_people = self.physics_per_people * h
         self.dt_control = self.people_per_control * self.dt_people
+        wd = getattr(robot, "watchdog", None)
+        if wd is not None and self.dt_control >= wd.timeout_s - 1e-9:
+            raise ParameterError(
+                "control_hz",
+                rates.control_hz,
+                f"a rate whose period is shorter than the robot's command watchdog timeout "
+                f"({wd.timeout_s * 1e3:g} ms): above {1.0 / wd.timeout_s:g} Hz",
+            )
 
     def run(
         self,
@@ -95,15 +103,7 @@ class Simulation:
         if hasattr(controller, "reset"):
             controller.reset()
         ticker = Tick(robot, controller, self.dt_control)
-        wd = getattr(robot, "watchdog", None)
-        timeout = None if wd is None else wd.timeout_s
-        if wd is not None and self.dt_control > timeout - 1e-9:  # see the module's docstring
-            wd.timeout_s = 2.0 * self.dt_control
-        try:
-            return self._run(controller, ticker, duration, schedule, progress, stop_when, metadata)
-        finally:
-            if wd is not None:
-                wd.timeout_s = timeout
+        return self._run(controller, ticker, duration, schedule, progress, stop_when, metadata)
 
     def _run(
         self, controller, ticker, duration, schedule, progress, stop_when, metadata

@@ -66,7 +66,7 @@ class CapabilityConfig:
         finite_array("base0", self.base0, (3,))
         self.capability_params()  # validates w_tau, u, rho, w1, w2, k_n
         self.nullspace_params()  # validates k_pose, limit_margin
-        in_range("control_hz", self.control_hz, 10.0, 1000.0)
+        in_range("control_hz", self.control_hz, 25.0, 1000.0)  # a 50 ms watchdog
         in_range("opt_duration", self.opt_duration, 0.1, 3600.0)
         nonnegative("opt_tol", self.opt_tol)
         positive("opt_window", self.opt_window)
