@@ -6,11 +6,11 @@ Peers (same run): movement_primitives ``DMP.imitate`` and ``DMP.step``.
 from __future__ import annotations
 
 import numpy as np
+
+from harness import Case
 from wmm_assist.learning.dmp.cooperative import CooperativeDmp
 from wmm_assist.learning.dmp.dmp import Dmp, DmpParams
 from wmm_assist.learning.dmp.gait import GaitParams, learn_gait
-
-from harness import Case
 
 T_DEMO = 2.25
 DT = 0.01

@@ -20,14 +20,7 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "wmm_assist"
 LOWER = ("core", "robot", "control", "safety", "learning", "skills", "runtime")
 HIGHER = ("sim", "backends", "experiments", "study", "report", "cli")
 #: modules allowed past MAX_LINES, and why (one concept that reads best whole)
-LONG_OK: dict[str, str] = {
-    # being split in this change (issue 12); each entry goes when its split lands
-    "wmm_assist.experiments.capability": "split into experiments/capability/ in progress",
-    "wmm_assist.experiments.comanip": "split into experiments/comanip/ in progress",
-    "wmm_assist.experiments.walker_dmp": "split into experiments/walker_dmp/ in progress",
-    "wmm_assist.learning.dmp.cooperative": "split into canonical / phase_sync in progress",
-    "wmm_assist.learning.mixture.gmm": "k-means split out in progress",
-}
+LONG_OK: dict[str, str] = {}
 MAX_LINES = 420
 
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from wmm_assist.learning.dmp.cooperative import CoopDmpParams, CooperativeDmp
-from wmm_assist.learning.dmp.gait import learn_gait, segment_gaits
 
 from wmm_assist.core.errors import ParameterError
+from wmm_assist.learning.dmp.cooperative import CoopDmpParams, CooperativeDmp
+from wmm_assist.learning.dmp.gait import learn_gait, segment_gaits
 
 T = 2.25
 DT = 0.01
@@ -228,7 +228,7 @@ def _spring_user_loop(ctrl, offset, seconds=40.0, k=300.0, c=30.0, amp=0.3):
 def _lock_error(model, ctrl, t, s, offset):
     """Cycle fraction between the clone's ripple phase and the user's gait at the end."""
     w = 2 * np.pi / T
-    phi_r = math.atan2(ctrl._rip_c, ctrl._rip_s)  # ripple = R sin(w s + phi_r)
+    phi_r = math.atan2(*ctrl.sync.ripple)  # ripple = R sin(w s + phi_r)
     tail = t > t[-1] - 2 * T
     e = (w * t[tail] + 2 * np.pi * offset) - (2 * np.pi * s[tail] / model.t_demo + phi_r)
     z = np.mean(np.exp(1j * e))
@@ -271,7 +271,7 @@ def test_phase_sync_rate_bounded_and_reset(model):
         o = ctrl.step(DT, 0.0, float(rng.normal(10, 15)), -10.0)
         assert abs(o.sync_rate) <= 0.2 + 1e-12 and math.isfinite(o.gait_s)
     ctrl.reset(0.0)
-    assert ctrl.sync_rate == 0.0 and ctrl.fade == 0.0 and ctrl._fit.covered == 0.0
+    assert ctrl.sync_rate == 0.0 and ctrl.fade == 0.0 and ctrl.sync.covered == 0.0
 
 
 @pytest.mark.parametrize(
@@ -287,3 +287,94 @@ def test_phase_sync_params_validated(kw):
 def test_coop_params_rejects_bad_phase_sync():
     with pytest.raises(ParameterError):
         CoopDmpParams(phase_sync={"gain": 1.0})
+
+
+# --- one implementation: the DMP's forcing term and integrator ---------------------------------
+
+from wmm_assist.learning.dmp.dmp import Dmp  # noqa: E402
+from wmm_assist.learning.dmp.gait_model import GaitModel  # noqa: E402
+from wmm_assist.learning.dmp.phase_sync import PhaseSync  # noqa: E402
+from wmm_assist.learning.dmp.transformation import TransformationSystem  # noqa: E402
+
+
+def _model_of(dmp: Dmp, demo: np.ndarray) -> GaitModel:
+    """A gait model holding the DMP's weights, with a fixed attractor and no mean speed (so that
+    g does not move: eq 17's coupling off)."""
+    assert dmp.params.tau == 1.0  # t_demo = tau T exactly
+    return GaitModel(
+        params=dmp.params,
+        weights=dmp.weights_[0],
+        centres=dmp.centres_,
+        widths=dmp.widths_,
+        t_demo=dmp.duration_,
+        m_dot_ave=0.0,
+        periods=np.array([dmp.duration_]),
+        m_demo=demo - demo[0],
+        attractor="final",
+    )
+
+
+def test_without_barrier_and_coupling_the_cooperative_dmp_is_the_plain_dmp():
+    """With A = 0 (no emergency), xdot_f = 0, m_dot_ave = 0 and the phase sync off, eqs 15-16 are
+    eqs 10-11: the controller's ticks reproduce Dmp.rollout from the same state. The tick is
+    2^-7 s so that the controller's clock (a running sum) and the rollout's times (k dt) are the
+    same numbers; what remains is the rounding of eq 13 (evaluated per tick in floats, in the
+    rollout as one array), so the two agree to 1e-12 m; driven by the controller's own forcing
+    values, the DMP's integrator gives the controller's states bit for bit."""
+    t = np.linspace(0.0, T, 226)
+    demo = x_demo(t)
+    dmp = Dmp().fit(t, demo)
+    model = _model_of(dmp, demo)
+    dt = 2.0**-7
+    n = int(T / dt)  # ticks within one gait (the clock restarts at T_demo)
+    ctrl = CooperativeDmp(model, CoopDmpParams(phase_sync=PhaseSyncParams.off()))
+    m0 = 0.3
+    ctrl.reset(m0)
+    out, states, kappas = [], [], []
+    for _ in range(n):
+        o = ctrl.step(dt, 0.0, 0.0, -10.0)
+        assert o.delta1 == 1 and o.delta2 == 0 and o.barrier == 0.0 and o.g == m0
+        out.append(o)
+        states.append((ctrl.m, ctrl.n))
+        kappas.append(o.kappa)
+    m_c = np.array([s[0] for s in states])
+    n_c = np.array([s[1] for s in states])
+    tr, yr, vr = dmp.rollout(dt=dt, t_end=n * dt, start=[m0], goal=[m0], start_velocity=[0.0],
+                             substeps=1)  # fmt: skip
+    assert np.array_equal(tr[1:] - dt, [o.gait_s for o in out])
+    np.testing.assert_allclose(m_c, yr[1:, 0], rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(n_c, vr[1:, 0] * dmp.params.tau, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(kappas, dmp.forcing_term_.canonical.kappa(tr[:-1]), rtol=1e-14)
+    assert np.ptp(m_c) > 0.01  # the forcing term did move the walker
+    # the same integrator on the controller's forcing values: identical states
+    ts = TransformationSystem(1.0, dmp.params.alpha_n, dmp.params.beta_n)
+    m, nn = m0, 0.0
+    for i in range(n):
+        f, _ = ctrl.forcing(i * dt)
+        m, nn = ts.step(dt, m, nn, m0, f)
+        assert (m, nn) == states[i]
+
+
+def test_controller_forcing_is_the_models(model):
+    ctrl = CooperativeDmp(model)
+    s = np.linspace(0.0, model.t_demo, 97)
+    f = np.array([ctrl.forcing(float(v))[0] for v in s])
+    np.testing.assert_allclose(f, model.forcing(s), rtol=0, atol=1e-13 * np.ptp(f))
+    assert ctrl.forcing(0.3)[1] == pytest.approx(float(model.phase(0.3)), rel=1e-15)
+
+
+def test_phase_sync_ripple_is_the_gait_velocity_fundamental():
+    """v_demo = 0.174 + R sin(w t + phi) + a second harmonic: the ripple's fundamental is
+    (c, s) = (R sin phi, R cos phi), whatever the mean speed and the harmonic."""
+    R, phi = 0.08, 0.7
+    w = 2 * np.pi / T
+    tg = np.linspace(0.0, T, 2001)
+    m_demo = 0.174 * tg + R / w * (math.cos(phi) - np.cos(w * tg + phi))
+    m_demo += 0.02 / (2 * w) * (1 - np.cos(2 * w * tg))
+    sync = PhaseSync(PhaseSyncParams(), T, m_demo)
+    assert sync.omega == pytest.approx(w)
+    np.testing.assert_allclose(sync.ripple, (R * math.sin(phi), R * math.cos(phi)), atol=1e-6)
+    assert sync.fade == 0.0 and sync.rate == 0.0 and sync.covered == 0.0
+    assert PhaseSync(PhaseSyncParams(acquire=False), T, m_demo).fade == 1.0
+    with pytest.raises(ParameterError, match="period"):
+        PhaseSync(PhaseSyncParams(), 0.0, m_demo)

@@ -6,17 +6,19 @@ import math
 
 import numpy as np
 import pytest
+
+from wmm_assist.core.errors import LearningError, ParameterError
 from wmm_assist.learning.dmp.dmp import (
     Dmp,
     DmpParams,
+    ForcingTerm,
     default_basis,
     design_matrix,
     forcing_targets,
     gradient,
     phase,
 )
-
-from wmm_assist.core.errors import LearningError, ParameterError
+from wmm_assist.learning.dmp.transformation import TransformationSystem
 
 T_DEMO = 2.25
 
@@ -194,3 +196,83 @@ def test_agrees_with_movement_primitives():
     assert tr.shape == t_mp.shape
     # their RK4 evaluates the phase one step ahead; the rollouts agree within 1.5 % of the range
     assert np.max(np.abs(yr[:, 0] - y_mp[:, 0])) < 0.015 * np.ptp(y)
+
+
+# --- the forcing term (eq 13) and the transformation system (eqs 10-11) -------------------------
+
+
+def test_forcing_term_scalar_path_matches_the_batch():
+    t = np.linspace(0, T_DEMO, 225)
+    for params in (DmpParams(), DmpParams(phase="exponential", basis_space="phase", alpha_kappa=3)):
+        dmp = Dmp(params).fit(t, smooth_gait(t))
+        term = ForcingTerm(params, dmp.duration_, dmp.centres_, dmp.widths_, dmp.weights_[0])
+        s = np.linspace(0.0, 1.5 * T_DEMO, 301)
+        f_batch = dmp.forcing(s)[:, 0]
+        scale = np.max(np.abs(f_batch))
+        pairs = [term.at(float(v)) for v in s]
+        np.testing.assert_allclose([f for f, _ in pairs], f_batch, rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(
+            [k for _, k in pairs], phase(s, params, dmp.duration_), rtol=1e-14
+        )
+        assert term.kappa_at(0.7) == term.at(0.7)[1]
+        # far outside every Gaussian both paths shift the normalisation and stay finite
+        far_batch = float(dmp.forcing([400.0])[0, 0])
+        assert math.isfinite(term.at(400.0)[0]) and math.isfinite(far_batch)
+        assert term.at(400.0)[0] == pytest.approx(far_batch, rel=1e-9, abs=1e-300)
+    with pytest.raises(ParameterError, match="weights.shape"):
+        dmp.forcing_term_.at(0.1)  # weights (D, N): batch only
+
+
+def test_transformation_step_solves_backward_euler():
+    ts = TransformationSystem(1.3, 4.0, 1.0)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        m, n, g, f = rng.normal(size=4)
+        h = float(rng.uniform(1e-4, 0.2))
+        m1, n1 = ts.step(h, m, n, g, f)
+        # the implicit equations of eqs 10-11 hold at the new state
+        assert m1 == pytest.approx(m + h * n1 / ts.tau, abs=1e-13)
+        rhs = ts.alpha_n * (ts.beta_n * (g - m1) - n1) + f
+        assert n1 == pytest.approx(n + h * rhs / ts.tau, abs=1e-13)
+    # arrays of D dimensions step like D floats
+    m, n, g, f = rng.normal(size=(4, 3))
+    ma, na = ts.step(0.01, m, n, g, f)
+    for j in range(3):
+        assert (ma[j], na[j]) == ts.step(0.01, m[j], n[j], g[j], f[j])
+    # at rest at the attractor with no forcing nothing moves, whatever the step
+    assert ts.step(5.0, 0.3, 0.0, 0.3, 0.0) == (0.3, 0.0)
+    with pytest.raises(ParameterError, match="alpha_n"):
+        TransformationSystem(1.0, 0.0, 1.0)
+
+
+def test_transformation_step_converges_to_the_analytic_solution():
+    """Critically damped (alpha_n = 4, beta_n = 1, tau = 1): m - g = (x0 + (v0 + 2 x0) t) e^-2t;
+    backward Euler is first order: halving the step halves the error."""
+    ts = TransformationSystem(1.0, 4.0, 1.0)
+    x0, v0, t_end = 0.2, -0.5, 1.5
+    exact = (x0 + (v0 + 2 * x0) * t_end) * math.exp(-2 * t_end)
+    errors = []
+    for steps in (100, 200, 400, 800):
+        m, n = x0, v0
+        for _ in range(steps):
+            m, n = ts.step(t_end / steps, m, n, 0.0, 0.0)
+        errors.append(abs(m - exact))
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all(np.abs(ratios - 2.0) < 0.05)
+    assert errors[-1] < 1e-4
+
+
+def test_rollout_is_the_transformation_system_driven_by_the_forcing_term():
+    t = np.linspace(0, T_DEMO, 226)
+    dmp = Dmp().fit(t, smooth_gait(t))
+    dt, sub = 0.01, 3
+    tr, yr, vr = dmp.rollout(dt=dt, substeps=sub)
+    ts = TransformationSystem(1.0, 4.0, 1.0)
+    h = dt / sub
+    m, n = dmp.start_.copy(), dmp.start_velocity_.copy()
+    fs = dmp.forcing(np.arange((tr.size - 1) * sub) * h)
+    for k in range((tr.size - 1) * sub):
+        m, n = ts.step(h, m, n, dmp.goal_, fs[k])
+        if (k + 1) % sub == 0:
+            i = (k + 1) // sub
+            assert np.array_equal(yr[i], m) and np.array_equal(vr[i], n)

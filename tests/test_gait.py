@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from wmm_assist.core.errors import LearningError, ModelFileError, ParameterError
+from wmm_assist.io.modelfile import load_model, save_model
 from wmm_assist.learning.dmp.gait import (
     GaitParams,
     SegmentParams,
@@ -12,9 +15,6 @@ from wmm_assist.learning.dmp.gait import (
     segment_gaits,
 )
 from wmm_assist.learning.dmp.gait_model import GaitModel
-
-from wmm_assist.core.errors import LearningError, ModelFileError, ParameterError
-from wmm_assist.io.modelfile import load_model, save_model
 
 
 def walk(period, duration=20.0, dt=0.01, noise=0.01, seed=0, v_ave=0.174, jitter=0.0):

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from wmm_assist.learning.dmp.sliding_fit import SlidingHarmonicFit, batch_fit
 
 from wmm_assist.core.errors import ParameterError
+from wmm_assist.learning.dmp.sliding_fit import SlidingHarmonicFit, batch_fit
 
 
 def _feed(fit, dts, fs, angs):

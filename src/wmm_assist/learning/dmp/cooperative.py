@@ -14,21 +14,17 @@ gait clock ``s`` (s since the current gait started, restarted every ``T_demo``).
 - ``tau n_dot = alpha_n (beta_n (g - m) - n) + Delta1 f(kappa) + Delta2 delta A_dot`` (eq 15),
   ``tau m_dot = n + Delta2 A`` (eq 16), ``A = -1 / (eta (m_L - m)^3)`` (eq 18).
 
-Gait phase synchronisation (opt-out, :class:`PhaseSyncParams`, ``CoopDmpParams.phase_sync``):
-the user's own gait clock is not the DMP's. While ``Delta1 = 1`` the gait clock ``s`` advances at
-``1 + u`` (not 1), ``|u| <= max_rate``, where ``u`` is proportional to the covariance, over the last
-gait period, of the measured push ``f_x`` with the cloned gait's velocity ripple
-``v_r(s) = m_dot_demo(s) - m_dot_ave``. With the user's arms acting as a spring (force ~ the
-integral of the speed difference), that covariance is proportional to ``sin(phi_user -
-phi_clone)`` and is minus the gradient of the mean squared gait-band force with respect to a
-shift of the clock: the clock runs faster while the user is ahead in their gait and slower while
-behind. Only the rate of the clock changes, so the forcing term (and the command) stays
-continuous.
+The forcing term is the DMP's (:class:`~.dmp.ForcingTerm`, eq 13, on the canonical system of
+eq 19 or 12, :mod:`.canonical`), the gait clock can be synchronised with the user's gait
+(:mod:`.phase_sync`, ``CoopDmpParams.phase_sync``), and outside an emergency each sub-step is the
+DMP's own transformation-system step (:class:`~.transformation.TransformationSystem`, eqs 10-11).
 
 Numerics: the ``A_dot`` term is removed by integrating ``p = n - (delta / tau) A`` (then
 ``tau p_dot = alpha_n (beta_n (g - m) - n) + Delta1 f`` exactly), and each sub-step is a backward
-Euler step of the (p, m) system, which reduces to one quartic in the gap ``d = m_L - m`` solved by
-Newton's method from above (monotone, so ``d`` stays > 0). ``d`` is kept >= ``d_min`` and the
+Euler step of the (p, m) system: with ``A = 0`` the transformation system's step; with the
+barrier the position solve becomes one quartic in the gap ``d = m_L - m``, solved by Newton's
+method from above (monotone, so ``d`` stays > 0), and the velocity update is the transformation
+system's with the ``A`` terms added. ``d`` is kept >= ``d_min`` and the
 velocity is saturated at ``v_max``; the command is never NaN or inf.
 """
 
@@ -38,70 +34,15 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-import numpy as np
-
 from ...core.errors import ParameterError
 from ...core.validation import nonnegative, positive
 from .gait_model import GaitModel
-from .sliding_fit import SlidingHarmonicFit
+from .phase_sync import PhaseSync, PhaseSyncParams
+from .transformation import TransformationSystem
+
+__all__ = ["RELEASES", "CoopDmpOutput", "CoopDmpParams", "CooperativeDmp", "PhaseSyncParams"]
 
 RELEASES = ("rest", "reset")
-
-
-@dataclass(frozen=True)
-class PhaseSyncParams:
-    """Synchronisation of the cloned gait with the user's gait (module docstring).
-
-    Parameters
-    ----------
-    enabled : bool
-        ``False``: the gait clock runs at rate 1 from contact (the paper's Algorithm 2 as
-        printed).
-    gain : float
-        Clock-rate offset per unit of the normalised force-ripple correlation ``rho``
-        (``u = gain * rho``, before the limit).
-    max_rate : float
-        Largest relative change of the clock rate, ``|u| <= max_rate`` (0 < max_rate < 1).
-    force_floor : float
-        Floor (N) of the push's gait-component amplitude in the normalisation of ``rho``
-        (``rho = (A, B) . r / (|r| max(|(A, B)|, force_floor))``, ``r`` the learned ripple's
-        fundamental): below it the correction is proportional to the component, so a
-        synchronised walker is left alone; at
-        acquisition a gait component below it leaves the clock where it is (phase unobservable).
-    window : float
-        Length of the correlation window, in gait periods ``T_demo`` (the correction starts once
-        the window is full).
-    acquire : bool
-        Start each walk with the forcing term off; when the first window is full, move the
-        clock once by the phase error read off the push's gait component
-        (``atan2(in-phase, -quadrature)``, exact for a spring-like arm), then fade the forcing
-        term in over ``fade`` periods. The clock moves while the forcing term is off, so the
-        command does not jump.
-    fade : float
-        Fade-in of the forcing term after the acquisition, in gait periods (> 0).
-    """
-
-    enabled: bool = True
-    gain: float = 0.3
-    max_rate: float = 0.3
-    force_floor: float = 3.0
-    window: float = 1.0
-    acquire: bool = True
-    fade: float = 3.0
-
-    def __post_init__(self):
-        for name in ("enabled", "acquire"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(name, getattr(self, name), "True or False")
-        for name in ("gain", "force_floor", "window", "fade"):
-            positive(name, getattr(self, name))
-        if not (0.0 < self.max_rate < 1.0):
-            raise ParameterError("max_rate", self.max_rate, "in (0, 1)")
-
-    @classmethod
-    def off(cls) -> PhaseSyncParams:
-        """No synchronisation (the paper-literal gait clock)."""
-        return cls(enabled=False)
 
 
 @dataclass(frozen=True)
@@ -219,15 +160,23 @@ class CooperativeDmp:
     model : GaitModel
         The learned gait (weights, basis, ``T_demo``, ``m_dot_ave``) and its DMP parameters.
     params : CoopDmpParams
+
+    Attributes
+    ----------
+    m, n, g : float
+        Position (m), scaled velocity (m) and moving attractor (m) of eqs 15-17.
+    s : float
+        Gait clock (s since the current gait started).
+    sync : PhaseSync
+        State of the gait phase synchronisation.
     """
 
     def __init__(self, model: GaitModel, params: CoopDmpParams | None = None):
         self.model = model
         self.params = params or CoopDmpParams()
         dp = model.params
-        self._tau = dp.tau
-        self._a = dp.alpha_n
-        self._ab = dp.alpha_n * dp.beta_n
+        self._system = TransformationSystem(dp.tau, dp.alpha_n, dp.beta_n)
+        self._forcing = model.forcing_term
         self._period = model.t_demo
         self._v_ave = model.m_dot_ave
         # lead of the attractor over the walker at a gait start (moving attractor only)
@@ -236,33 +185,7 @@ class CooperativeDmp:
             if model.attractor == "moving" and self.params.lead_attractor
             else 0.0
         )
-        self._time_basis = dp.basis_space == "time"
-        self._sigmoid = dp.phase == "sigmoid"
-        self._alpha_k = dp.alpha_kappa
-        self._slope = dp.alpha_kappa / dp.delta_t
-        self._dur = model.duration
-        self._knorm = 1.0 + math.exp(-self._slope * self._dur)
-        self._basis = tuple(
-            zip(
-                model.centres.tolist(),
-                (0.5 / model.widths**2).tolist(),
-                model.weights.tolist(),
-                strict=True,
-            )
-        )
-        # fundamental of the learned gait's velocity ripple, v_r(s) = c1 cos(w s) + s1 sin(w s)
-        self._omega = 2.0 * math.pi / self._period
-        md = np.asarray(model.m_demo, dtype=float)
-        if md.size >= 3:
-            tg = np.linspace(0.0, self._period, md.size)
-            vd = np.gradient(md, tg)
-            wt = np.full(md.size, tg[1] - tg[0])
-            wt[[0, -1]] *= 0.5
-            norm = 2.0 / float(wt.sum())
-            self._rip_c = norm * float(np.sum(wt * vd * np.cos(self._omega * tg)))
-            self._rip_s = norm * float(np.sum(wt * vd * np.sin(self._omega * tg)))
-        else:
-            self._rip_c = self._rip_s = 0.0
+        self.sync = PhaseSync(self.params.phase_sync, model.t_demo, model.m_demo)
         self.reset(0.0)
 
     def reset(self, m0: float = 0.0) -> None:
@@ -279,75 +202,21 @@ class CooperativeDmp:
         self.latched = False
         self.m_limit = math.nan
         self.reason = ""
-        self._sync_clear()
+        self.sync.clear()
 
-    def _sync_clear(self) -> None:
-        ps = self.params.phase_sync
-        self._fit = SlidingHarmonicFit(ps.window * self._period)
-        self._acquired = False
-        self.sync_rate = 0.0
-        self.fade = 0.0 if (ps.enabled and ps.acquire) else 1.0
+    @property
+    def fade(self) -> float:
+        """Factor in [0, 1] on the forcing term (the phase synchronisation's fade-in)."""
+        return self.sync.fade
 
-    def _sync_update(self, dt: float, f_x: float) -> float:
-        """Add one sample of the push ``f_x`` at the current gait clock and return ``u``.
-
-        Over the last ``window`` gait periods ``f_x`` is fitted (least squares) by a quadratic
-        in time (the slow part: the walk's mean push and the slow user-walker oscillation) plus
-        ``A cos(w s) + B sin(w s)`` on the DMP's clock ``s`` (``sliding_fit``, O(1) per tick);
-        ``rho`` is the component of ``(A, B)`` along the learned gait's velocity ripple divided
-        by ``max(|(A, B)|, force_floor)``, and ``u = clip(gain rho, +-max_rate)``.
-        """
-        ps = self.params.phase_sync
-        fit = self._fit
-        fit.add(dt, f_x, self._omega * self.s)
-        if not fit.full:
-            return 0.0
-        if ps.acquire and self._acquired:
-            self.fade = min(1.0, self.fade + dt / (ps.fade * self._period))
-        amp = fit.harmonic()
-        if amp is None:
-            return 0.0
-        amp_c, amp_s = amp
-        rn = math.hypot(self._rip_c, self._rip_s)
-        if not (rn > 0.0 and math.isfinite(amp_c) and math.isfinite(amp_s)):
-            return 0.0
-        inphase = (amp_c * self._rip_c + amp_s * self._rip_s) / rn
-        if ps.acquire and not self._acquired:
-            # forcing still off: move the clock once by the phase error and start the fade-in;
-            # a gait component weaker than force_floor leaves the phase unobservable: no move
-            quad = (amp_s * self._rip_c - amp_c * self._rip_s) / rn
-            err = math.atan2(inphase, -quad)
-            if math.isfinite(err) and math.hypot(amp_c, amp_s) >= ps.force_floor:
-                self.s = (self.s + err / self._omega) % self._period
-            self._acquired = True
-            return 0.0
-        rho = inphase / max(math.hypot(amp_c, amp_s), ps.force_floor)
-        u = ps.gain * rho
-        lim = ps.max_rate
-        u = lim if u > lim else (-lim if u < -lim else u)
-        return u if math.isfinite(u) else 0.0
+    @property
+    def sync_rate(self) -> float:
+        """Clock-rate offset ``u`` of the last tick (0 when the synchronisation is off)."""
+        return self.sync.rate
 
     def forcing(self, s: float) -> tuple[float, float]:
         """``(f, kappa)`` of eq 13 at time ``s`` (s) since the gait started."""
-        r = s / self._tau
-        if self._sigmoid:
-            u = self._slope * (r - self._dur)
-            kappa = self._knorm / (1.0 + math.exp(u if u < 700.0 else 700.0))
-        else:
-            kappa = math.exp(-self._alpha_k * r)
-        x = r if self._time_basis else kappa
-        num = 0.0
-        den = 0.0
-        exp = math.exp
-        for c, h, w in self._basis:
-            z = x - c
-            psi = exp(-h * z * z)
-            num += w * psi
-            den += psi
-        if den <= 1e-300:  # far outside every Gaussian: hold the nearest weight
-            w = min(self._basis, key=lambda b: abs(x - b[0]))[2]
-            return w * kappa, kappa
-        return kappa * num / den, kappa
+        return self._forcing.at(s)
 
     def step(self, dt: float, xdot_f: float, f_x: float, f_z: float) -> CoopDmpOutput:
         """Advance one control tick.
@@ -384,22 +253,23 @@ class CooperativeDmp:
             self.n = 0.0
         delta1 = 1 if (contact and normal and not self.latched) else 0
         s_used = self.s
+        sync = self.sync
         if delta1:
             if not self.delta1:
                 self.s = s_used = 0.0
-                self._sync_clear()
+                sync.clear()
                 if self._lead > 0.0 and self.g < self.m + self._lead:
                     # the gait was learned against g_demo = m_dot_ave (s + tau / beta_n): start
                     # each gait with the attractor that lead, as in steady walking
                     self.g = self.m + self._lead
-            f, kappa = self.forcing(self.s)
-            f *= self.fade
+            f, kappa = self._forcing.at(self.s)
+            f *= sync.fade
             g_dot = self._v_ave + xdot_f
             v = p.v_max
             g_dot = v if g_dot > v else (-v if g_dot < -v else g_dot)
         else:
             f = 0.0
-            kappa = self.forcing(self.s)[1]
+            kappa = self._forcing.kappa_at(self.s)
             g_dot = 0.0
         self.delta1 = delta1
         m0 = self.m
@@ -419,11 +289,10 @@ class CooperativeDmp:
             self.m_limit = m0 + p.delta_g
         self.m_dot = m_dot
         u = 0.0
-        if delta1 and self.params.phase_sync.enabled:
-            u = self._sync_update(dt, f_x)
-        elif not delta1 and self._fit.covered > 0.0:
-            self._sync_clear()
-        self.sync_rate = u
+        if delta1 and sync.params.enabled:
+            u, self.s = sync.update(dt, f_x, self.s)
+        elif not delta1 and sync.covered > 0.0:
+            sync.clear()
         if delta1:
             self.s += dt * (1.0 + u)
             if self.s >= self._period:
@@ -447,32 +316,24 @@ class CooperativeDmp:
         )
 
     def _substep_free(self, h: float, f: float) -> None:
-        """Backward Euler of eqs 15-16 without the barrier (linear, closed form)."""
-        c1 = h / self._tau
-        den = 1.0 + c1 * self._a
-        ab = self._ab
-        m = self.m
-        m_new = (m + c1 * (self.n + c1 * (ab * self.g + f)) / den) / (1.0 + c1 * c1 * ab / den)
-        v = (m_new - m) / h
-        vmax = self.params.v_max
-        if v > vmax or v < -vmax:
-            m_new = m + h * (vmax if v > 0 else -vmax)
-        self.n = (self.n + c1 * (ab * (self.g - m_new) + f)) / den
-        self.m = m_new
+        """Backward Euler of eqs 15-16 without the barrier: the transformation system's step,
+        limited to ``v_max``."""
+        self.m, self.n = self._system.step(h, self.m, self.n, self.g, f, self.params.v_max)
 
     def _substep_barrier(self, h: float) -> None:
         """Backward Euler of the (p, m) system with the barrier; never crosses ``m_L``."""
         pr = self.params
-        tau = self._tau
-        c1 = h / tau
-        a_n = self._a
-        ab = self._ab
-        den = 1.0 + c1 * a_n
+        system = self._system
+        tau = system.tau
+        a_n = system.alpha_n
+        ab = system.ab
+        c1, den = system.coefficients(h)
         dtau = pr.delta / tau
         m_l = self.m_limit
         m = self.m
         d0 = m_l - m
         pvar = self.n + dtau / (pr.eta * d0 * d0 * d0)  # p = n - (delta/tau) A(m)
+        # the position solve with A: tau m_dot = p + (1 + delta / tau) A at the new state
         a = 1.0 + c1 * c1 * ab / den
         b = m + c1 * (pvar + c1 * ab * self.g) / den
         kk = c1 * ((1.0 + dtau) - c1 * a_n * dtau / den)
@@ -499,6 +360,7 @@ class CooperativeDmp:
             m_new = m_l - pr.d_min
         d = m_l - m_new
         a_new = -1.0 / (pr.eta * d * d * d)
-        p_new = (pvar + c1 * (ab * (self.g - m_new) - a_n * dtau * a_new)) / den
+        # the velocity update with the A_dot term of eq 15 in p form: -alpha_n (delta / tau) A
+        p_new = system.velocity(c1, den, pvar, self.g, m_new, -(a_n * dtau * a_new))
         self.n = p_new + dtau * a_new
         self.m = m_new

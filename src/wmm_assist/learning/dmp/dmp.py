@@ -3,30 +3,50 @@
 Notation (paper Section 5, SI units):
 
 - ``m`` position (m), ``n`` scaled velocity (m), ``tau n_dot = alpha_n (beta_n (g - m) - n) + f``
-  (eq 10), ``tau m_dot = n`` (eq 11), ``g`` the attractor (m).
+  (eq 10), ``tau m_dot = n`` (eq 11), ``g`` the attractor (m): the transformation system and its
+  integrator are in :mod:`.transformation`.
 - ``s`` the time since the primitive started (s); ``r = s / tau`` the phase time.
-- ``kappa(r)`` the phase: ``"exponential"`` is eq 12, ``kappa = exp(-alpha_kappa r)``;
-  ``"sigmoid"`` is eq 19 in closed form,
-  ``kappa = (1 + exp(-a T)) / (1 + exp(a (r - T)))`` with ``a = alpha_kappa / delta_t`` and ``T``
-  the demonstration's duration, so that ``kappa(0) = 1`` and ``kappa(T) ~ 1/2``.
-- ``f(kappa) = kappa sum_i w_i psi_i / sum_i psi_i`` (eq 13) with Gaussian ``psi_i`` (eq 14).
-  The Gaussians take as argument either the phase ``kappa`` (``basis_space="phase"``, eq 14 as
-  printed) or the phase time ``r`` (``basis_space="time"``, the default): with the sigmoidal
-  phase ``kappa`` hardly moves over most of the gait, so Gaussians in ``kappa`` would pile up;
-  Gaussians in ``r`` are the same basis mapped through the monotone ``kappa^-1``.
+- ``kappa(r)`` the phase of a canonical system (:mod:`.canonical`): ``"exponential"`` is eq 12,
+  ``"sigmoid"`` eq 19 (``kappa(0) = 1``, ``kappa(T) ~ 1/2``, ``T`` the demonstration's duration).
+- ``f(kappa) = kappa sum_i w_i psi_i / sum_i psi_i`` (eq 13, :class:`ForcingTerm`) with Gaussian
+  ``psi_i`` (eq 14). The Gaussians take as argument either the phase ``kappa``
+  (``basis_space="phase"``, eq 14 as printed) or the phase time ``r`` (``basis_space="time"``,
+  the default): with the sigmoidal phase ``kappa`` hardly moves over most of the gait, so
+  Gaussians in ``kappa`` would pile up; Gaussians in ``r`` are the same basis mapped through the
+  monotone ``kappa^-1``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ...core.errors import LearningError, ParameterError
 from ...core.validation import finite_array, in_range, positive, positive_int
+from .canonical import PHASES, ExponentialPhase, SigmoidPhase, canonical_system
+from .fit import _as_2d, fit_weights, forcing_targets, gradient
+from .transformation import TransformationSystem
 
-PHASES = ("sigmoid", "exponential")
+__all__ = [
+    "BASIS_SPACES",
+    "PHASES",
+    "SOLVERS",
+    "Dmp",
+    "DmpParams",
+    "ForcingTerm",
+    "basis_argument",
+    "canonical",
+    "default_basis",
+    "design_matrix",
+    "fit_weights",
+    "forcing_targets",
+    "gradient",
+    "phase",
+]
+
 BASIS_SPACES = ("time", "phase")
 SOLVERS = ("lstsq", "lwr")
 
@@ -99,19 +119,20 @@ class DmpParams:
         return cls(**data)
 
 
+@lru_cache(maxsize=64)
+def canonical(params: DmpParams, duration: float) -> ExponentialPhase | SigmoidPhase:
+    """The canonical system of ``params`` (eq 19 or eq 12) for a demonstration of ``duration``
+    ``T`` in phase time (s); the objects are immutable and cached."""
+    return canonical_system(params.phase, params.alpha_kappa, params.delta_t, float(duration))
+
+
 def phase(r, params: DmpParams, duration: float) -> np.ndarray:
     """Phase ``kappa`` at phase time ``r`` (s), shape like ``r``; ``kappa(0) = 1``.
 
     ``duration`` is the demonstration's duration ``T`` in phase time (s); the sigmoid is
-    centred there. Closed form of eq 19: see the module docstring.
+    centred there (:class:`~.canonical.SigmoidPhase`).
     """
-    r = np.asarray(r, dtype=float)
-    if params.phase == "exponential":
-        return np.exp(-params.alpha_kappa * r)
-    a = params.alpha_kappa / params.delta_t
-    # exp argument clipped so that a long run past T gives kappa -> 0, never overflow.
-    e = np.exp(np.minimum(a * (r - duration), 700.0))
-    return (1.0 + math.exp(-a * duration)) / (1.0 + e)
+    return canonical(params, duration).kappa(r)
 
 
 def basis_argument(r, params: DmpParams, duration: float) -> np.ndarray:
@@ -177,66 +198,77 @@ def design_matrix(
     return psi
 
 
-def forcing_targets(
-    t, m, params: DmpParams, goal=None, m_dot=None, m_ddot=None
-) -> tuple[np.ndarray, np.ndarray]:
-    """``f_demo`` of eq 20, shape (P, D), and the goal used, shape (D,).
+class ForcingTerm:
+    """The learned forcing term ``f`` of eq 13 over the Gaussian basis of eq 14.
 
-    ``f_demo = tau^2 m_ddot - alpha_n (beta_n (g - m) - tau m_dot)``. Derivatives missing are
-    taken by :func:`gradient` (second order everywhere). ``goal`` may be
-    shape (D,) (a fixed attractor; default: the last sample) or (P, D) (a moving attractor).
+    Parameters
+    ----------
+    params : DmpParams
+        Phase, basis space and ``tau`` of the DMP the weights belong to.
+    duration : float
+        Demonstration duration ``T`` in phase time (s).
+    centres, widths : array, shape (N,)
+        Basis centres and widths ``sigma_i`` in the basis space.
+    weights : array, shape (N,) or (D, N)
+        Weights ``w_i`` (eq 22), one row per dimension.
+
+    Calling it with times ``s`` (s since the primitive started) gives ``f`` of shape (P,) for
+    weights (N,) or (P, D) for weights (D, N), through :func:`design_matrix` (the fit's
+    ``Phi``). :meth:`at` gives ``(f, kappa)`` as floats for one time and one-dimensional weights,
+    the per-tick path of the cooperative DMP; the two agree to rounding.
     """
-    t = np.asarray(t, dtype=float)
-    m = _as_2d(m)
-    m_dot = gradient(m, t) if m_dot is None else _as_2d(m_dot)
-    m_ddot = gradient(m_dot, t) if m_ddot is None else _as_2d(m_ddot)
-    if goal is None:
-        g = m[-1]
-    else:
-        g = np.asarray(goal, dtype=float)
-        if g.ndim == 0:
-            g = np.full(m.shape[1], float(g))
-        elif g.ndim == 1 and m.shape[1] == 1 and g.shape[0] == m.shape[0] > 1:
-            g = g[:, None]
-        if g.shape not in ((m.shape[1],), m.shape):
-            raise ParameterError("goal.shape", g.shape, f"({m.shape[1]},) or {m.shape}")
-    tau, a, b = params.tau, params.alpha_n, params.beta_n
-    f = (tau * tau) * m_ddot + (a * tau) * m_dot
-    f -= (a * b) * (g - m)
-    return f, (g if g.ndim == 1 else g[-1])
 
+    def __init__(self, params: DmpParams, duration: float, centres, widths, weights):
+        self.params = params
+        self.duration = float(duration)
+        self.centres = np.asarray(centres, dtype=float)
+        self.widths = np.asarray(widths, dtype=float)
+        self.weights = np.asarray(weights, dtype=float)
+        self.canonical = canonical(params, self.duration)
+        self._tau = params.tau
+        self._time_basis = params.basis_space == "time"
+        self._kappa_at = self.canonical.at
+        self._basis = None
+        if self.weights.ndim == 1:
+            h = 0.5 / self.widths**2
+            self._basis = tuple(
+                zip(self.centres.tolist(), h.tolist(), self.weights.tolist(), strict=True)
+            )
 
-def fit_weights(phi: np.ndarray, f: np.ndarray, params: DmpParams) -> np.ndarray:
-    """Weights, shape (D, N), solving ``Phi W = F`` (eq 21) as eq 22 asks (or by LWR).
+    def __call__(self, s) -> np.ndarray:
+        """``f`` at times ``s`` (s) since the start, shape (P,) or (P, D)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        phi = design_matrix(s / self._tau, self.params, self.duration, self.centres, self.widths)
+        return phi @ self.weights.T
 
-    Raises :class:`LearningError` when ``Phi`` is rank deficient (e.g. fewer samples than
-    basis functions, or Gaussians that no sample reaches).
-    """
-    n = phi.shape[1]
-    if params.solver == "lwr":
-        # per-basis weighted regression (Schaal's LWR): psi_i kappa plays the role of a weight
-        # and kappa of the regressor; psi_i kappa = phi_ik * sum_j psi_j, so use phi directly.
-        kappa = phi.sum(axis=1)
-        num = phi.T @ (f * kappa[:, None])  # (N, D)
-        den = phi.T @ (kappa * kappa)  # (N,)
-        if not np.all(den > 1e-300):
-            raise LearningError("a basis function is not reached by any sample")
-        return (num / den[:, None]).T
-    gram = phi.T @ phi
-    if params.regularization > 0.0:
-        gram = gram + params.regularization * np.eye(n)
-    rhs = phi.T @ f
-    # Cholesky only to test the rank: a pivot below 1e-10 of the largest means Phi^T Phi is
-    # numerically singular (condition number above ~1e20)
-    try:
-        d = np.diag(np.linalg.cholesky(gram))
-    except np.linalg.LinAlgError:
-        d = np.zeros(1)
-    if not d.min() > 1e-10 * d.max():
-        raise LearningError(
-            f"the DMP fit is rank deficient ({phi.shape[0]} samples, {n} basis functions)"
-        )
-    return np.linalg.solve(gram, rhs).T
+    def kappa_at(self, s: float) -> float:
+        """Phase ``kappa`` at one time ``s`` (s) since the start."""
+        return self._kappa_at(s / self._tau)
+
+    def at(self, s: float) -> tuple[float, float]:
+        """``(f, kappa)`` at one time ``s`` (s) since the start (weights of shape (N,))."""
+        basis = self._basis
+        if basis is None:
+            raise ParameterError("weights.shape", self.weights.shape, "(N,) for ForcingTerm.at")
+        r = s / self._tau
+        kappa = self._kappa_at(r)
+        x = r if self._time_basis else kappa
+        num = 0.0
+        den = 0.0
+        exp = math.exp
+        for c, h, w in basis:
+            z = x - c
+            psi = exp(-h * z * z)
+            num += w * psi
+            den += psi
+        if den <= 1e-250:
+            # far from every centre: shift by the largest exponent, as design_matrix does
+            q = [-h * (x - c) * (x - c) for c, h, _ in basis]
+            top = max(q)
+            psis = [exp(v - top) for v in q]
+            num = sum(w * p for (_, _, w), p in zip(basis, psis, strict=True))
+            den = sum(psis)
+        return kappa * num / den, kappa
 
 
 class Dmp:
@@ -315,13 +347,14 @@ class Dmp:
         """RMS of ``Phi W - F`` at the fit, per dimension, shape (D,)."""
         return np.sqrt(np.mean((self._phi @ self.weights_.T - self.f_demo_) ** 2, axis=0))
 
+    @property
+    def forcing_term_(self) -> ForcingTerm:
+        """The learned forcing term (eq 13) as a :class:`ForcingTerm`, weights (D, N)."""
+        return ForcingTerm(self.params, self.duration_, self.centres_, self.widths_, self.weights_)
+
     def forcing(self, s) -> np.ndarray:
         """Learned forcing term ``f`` at times ``s`` (s) since the start, shape (P, D)."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        phi = design_matrix(
-            s / self.params.tau, self.params, self.duration_, self.centres_, self.widths_
-        )
-        return phi @ self.weights_.T
+        return self.forcing_term_(s)
 
     def rollout(
         self,
@@ -332,11 +365,13 @@ class Dmp:
         start_velocity=None,
         substeps: int = 4,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Integrate eqs 10-11 from ``start`` (RK4, ``substeps`` per output sample).
+        """Integrate eqs 10-11 from ``start``: ``substeps`` backward Euler steps per output sample.
 
-        Returns ``t`` (n,), ``m`` (n, D) and ``m_dot`` (n, D). Defaults: ``dt`` the params'
-        ``delta_t``, ``t_end`` the demonstration's duration ``tau T``, start/goal/velocity
-        those of the demonstration.
+        The integrator is :class:`~.transformation.TransformationSystem`, the one the
+        cooperative DMP runs per control tick; the forcing term is held over each sub-step at its
+        value at the sub-step's start. Returns ``t`` (n,), ``m`` (n, D) and ``m_dot`` (n, D).
+        Defaults: ``dt`` the params' ``delta_t``, ``t_end`` the demonstration's duration
+        ``tau T``, start/goal/velocity those of the demonstration.
         """
         p = self.params
         dt = positive("dt", p.delta_t if dt is None else dt)
@@ -349,50 +384,16 @@ class Dmp:
         steps = int(round(t_end / dt))
         t = np.arange(steps + 1) * dt
         h = dt / substeps
-        # forcing at every RK4 stage time (step starts and midpoints), evaluated in one batch
-        stage_t = np.arange(2 * steps * substeps + 1) * (0.5 * h)
-        fs = self.forcing(stage_t)
+        # forcing at every sub-step's start, evaluated in one batch
+        fs = self.forcing(np.arange(steps * substeps) * h)
         out_m = np.empty((steps + 1, y.size))
         out_v = np.empty_like(out_m)
         out_m[0], out_v[0] = y, n / p.tau
-        a, b, tau = p.alpha_n, p.beta_n, p.tau
-
-        def deriv(y, n, f):
-            return n / tau, (a * (b * (g - y) - n) + f) / tau
-
+        system = TransformationSystem(p.tau, p.alpha_n, p.beta_n)
         k = 0
         for i in range(1, steps + 1):
             for _ in range(substeps):
-                f0, f1, f2 = fs[2 * k], fs[2 * k + 1], fs[2 * k + 2]
-                dy1, dn1 = deriv(y, n, f0)
-                dy2, dn2 = deriv(y + 0.5 * h * dy1, n + 0.5 * h * dn1, f1)
-                dy3, dn3 = deriv(y + 0.5 * h * dy2, n + 0.5 * h * dn2, f1)
-                dy4, dn4 = deriv(y + h * dy3, n + h * dn3, f2)
-                y = y + (h / 6.0) * (dy1 + 2 * dy2 + 2 * dy3 + dy4)
-                n = n + (h / 6.0) * (dn1 + 2 * dn2 + 2 * dn3 + dn4)
+                y, n = system.step(h, y, n, g, fs[k])
                 k += 1
-            out_m[i], out_v[i] = y, n / tau
+            out_m[i], out_v[i] = y, n / p.tau
         return t, out_m, out_v
-
-
-def gradient(y: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Derivative of ``y`` along axis 0: ``numpy.gradient(y, t, axis=0, edge_order=2)``, faster.
-
-    Second-order central differences inside and second-order one-sided ones at the two ends.
-    ``y`` shape (P, D), ``t`` shape (P,) increasing, P >= 3.
-    """
-    h = t[1:] - t[:-1]
-    h_lo, h_hi = h.min(), h.max()
-    if y.shape[0] < 3 or h_hi - h_lo > 1e-9 * h_hi:
-        return np.gradient(y, t, axis=0, edge_order=2 if y.shape[0] > 2 else 1)
-    out = np.empty_like(y)
-    np.subtract(y[2:], y[:-2], out=out[1:-1])
-    out[0] = 4.0 * y[1] - 3.0 * y[0] - y[2]
-    out[-1] = 3.0 * y[-1] - 4.0 * y[-2] + y[-3]
-    out *= 1.0 / (h_lo + h_hi)
-    return out
-
-
-def _as_2d(a) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    return a[:, None] if a.ndim == 1 else a

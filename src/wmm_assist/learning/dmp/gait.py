@@ -17,7 +17,8 @@ from scipy.signal import find_peaks
 
 from ...core.errors import LearningError, ParameterError, RecordingError
 from ...core.validation import finite_array, in_range, positive, positive_int
-from .dmp import DmpParams, default_basis, design_matrix, fit_weights, forcing_targets
+from .dmp import DmpParams, default_basis, design_matrix
+from .fit import fit_weights, forcing_targets
 from .gait_model import GaitModel
 
 POSITION_KEYS = ("x", "base_x", "tool_x")

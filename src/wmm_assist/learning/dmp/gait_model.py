@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from ...core.errors import ModelFileError, ParameterError
 from ...io.modelfile import load_model, save_model
-from .dmp import DmpParams, design_matrix, phase
+from .dmp import DmpParams, ForcingTerm, phase
 
 KIND = "gait-dmp"
 VERSION = 1
@@ -80,13 +81,14 @@ class GaitModel:
         """Phase ``kappa`` at time ``s`` (s) since the gait started, shape like ``s``."""
         return phase(np.asarray(s, dtype=float) / self.params.tau, self.params, self.duration)
 
+    @cached_property
+    def forcing_term(self) -> ForcingTerm:
+        """The learned forcing term (eq 13) as a :class:`~.dmp.ForcingTerm`, weights (N,)."""
+        return ForcingTerm(self.params, self.duration, self.centres, self.widths, self.weights)
+
     def forcing(self, s) -> np.ndarray:
         """Learned forcing term ``f`` (eq 13) at times ``s`` (s) since the gait start, shape (P,)."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        phi = design_matrix(
-            s / self.params.tau, self.params, self.duration, self.centres, self.widths
-        )
-        return phi @ self.weights
+        return self.forcing_term(s)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, GaitModel):

@@ -1,6 +1,6 @@
 """Sliding-window least squares of a signal on a slow trend plus one harmonic, O(1) per sample.
 
-The gait phase synchronisation of the cooperative DMP (``coop_dmp.PhaseSyncParams``) fits the
+The gait phase synchronisation of the cooperative DMP (:mod:`.phase_sync`) fits the
 push ``f`` over the last gait period by
 
     f(t) ~ c0 + c1 tau + c2 tau^2 + A cos(a) + B sin(a),

@@ -27,7 +27,7 @@ import numpy as np
 from ...core.errors import ModelFileError, ParameterError
 from ...core.validation import finite_array
 from ...io.modelfile import load_model, save_model
-from .gmm import LOG_2PI, GaussianMixture, _check_indices
+from .gaussian_mixture import LOG_2PI, GaussianMixture, _check_indices
 
 __all__ = ["GMR", "MarginalWeights"]
 

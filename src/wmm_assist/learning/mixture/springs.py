@@ -29,7 +29,7 @@ import numpy as np
 from ...core.errors import LearningError, ModelFileError, ParameterError
 from ...core.validation import finite_array, nonnegative, positive
 from ...io.modelfile import load_model, save_model
-from .gmm import GaussianMixture, _check_indices
+from .gaussian_mixture import GaussianMixture, _check_indices
 from .gmr import MarginalWeights
 
 __all__ = ["StiffnessParams", "VirtualSpringModel", "fit_stiffness", "spring_features"]
