@@ -86,10 +86,12 @@ class ServeStats:
     published: dict[str, int] = field(default_factory=dict)
     received: dict[str, int] = field(default_factory=dict)
     dropped: dict[str, int] = field(default_factory=dict)
-    watchdog_trips: dict[str, int] = field(default_factory=dict)
+    watchdog_trips: dict[str, int] = field(default_factory=dict)  # kept current while serving
     events: list[tuple[float, str, str]] = field(default_factory=list)
     #: largest lag of the physics behind the (scaled) wall clock, s
     max_lag_s: float = 0.0
+    #: the stamps' epoch: a stamp is ``epoch + simulated time`` (s, wall clock)
+    epoch: float = 0.0
 
 
 def people_hook(contacts: Sequence, people_hz: float = 100.0) -> ContactHook:
@@ -169,6 +171,7 @@ def serve_sim(
 
     sim0 = robot.t
     epoch = wall() - sim0
+    stats.epoch = epoch
     wall0 = clock()
     for dog in dogs.values():
         dog.reset(wall0)
@@ -213,6 +216,8 @@ def serve_sim(
                 dogs["arm_command"].feed(now)
             base_off = dogs["base_command"].expired(now)
             arm_off = dogs["arm_command"].expired(now)
+            stats.watchdog_trips["base_command"] = dogs["base_command"].trips
+            stats.watchdog_trips["arm_command"] = dogs["arm_command"].trips
             robot.send(
                 Command(
                     np.zeros(4) if base_off else wheels,
