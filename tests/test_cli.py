@@ -544,7 +544,9 @@ def test_subprocess_import_bag_reads_a_real_bag(tmp_path):
     res = sub(args)  # /joint_states is not in the bag (and the output exists)
     assert res.returncode == cli.OutputExistsError.exit_code
     res = sub(args[:3] + [tmp_path / "r2.parquet", "--wrench-topic", "/ft"])
-    assert res.returncode == 4 and "no topic '/joint_states'" in one_error_line(res.stderr)
+    assert res.returncode == 0 and "notice: topic /joint_states not in the bag" in res.stderr
+    res = sub(args[:3] + [tmp_path / "r3.parquet", "--wrench-topic", "/ft", "--odom-topic", "/o"])
+    assert res.returncode == 4 and "no topic '/o' (pass --odom-topic ''" in res.stderr
 
 
 def test_subprocess_reproduce(launcher, tmp_path):

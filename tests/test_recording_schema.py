@@ -67,7 +67,9 @@ def test_nan_in_required_column_names_column_and_row():
     fz = -np.ones(5)
     fz[[2, 4]] = np.nan
     rec = _walker(fz=fz)
-    with pytest.raises(RecordingError, match=r"column 'fz' has NaN at row 2 \(and 1 more rows\)"):
+    with pytest.raises(
+        RecordingError, match=r"column 'fz' has NaN at data row 3 \(and 1 more rows\)"
+    ):
         validate_recording(rec, kind="walker")
     # NaN in a column nobody requires is fine
     validate_recording(_walker(fy=np.full(5, np.nan)), kind="walker")
@@ -75,15 +77,30 @@ def test_nan_in_required_column_names_column_and_row():
 
 def test_time_must_increase_strictly():
     rec = Recording.from_columns({"t": [0.0, 0.1, 0.1, 0.3], "fz": [0, 0, 0, 0]})
-    with pytest.raises(RecordingError, match=r"not strictly increasing at row 2 \(t\[1\] = 0.1"):
+    with pytest.raises(
+        RecordingError, match=r"not strictly increasing at data row 3 \(t = 0.1 on the row before"
+    ):
         validate_recording(rec, ["t"])
 
 
 def test_phase_codes_and_partial_quaternion():
-    with pytest.raises(RecordingError, match="column 'phase' has 7.0 at row 1"):
+    with pytest.raises(RecordingError, match="column 'phase' has 7.0 at data row 2"):
         validate_recording(_walker(n=2, phase=np.array([0.0, 7.0])), kind="walker")
     with pytest.raises(RecordingError, match="only .'tool_qw', 'tool_qx'. of the tool quaternion"):
         validate_recording(_walker(n=2, tool_qw=np.ones(2), tool_qx=np.zeros(2)), kind="walker")
+
+
+def test_nan_rows_and_text_errors_count_alike(tmp_path):
+    """A NaN in a CSV names the same file line a text error on that cell would."""
+    good = "t,base_x,fx,fz\n0.0,0.0,1.0,-1.0\n0.1,0.0,1.0,-1.0\n"
+    nan = tmp_path / "nan.csv"
+    nan.write_text(good + "0.2,0.0,1.0,nan\n")
+    with pytest.raises(RecordingError, match=r"'fz' has NaN at data row 3 \(line 4 of the file\)"):
+        validate_recording(nan, kind="walker")
+    text = tmp_path / "text.csv"
+    text.write_text(good + "0.2,0.0,1.0,abc\n")
+    with pytest.raises(RecordingError, match=r"column 'fz' on line 4 holds 'abc'"):
+        validate_recording(text, kind="walker")
 
 
 def test_path_input_and_unknown_kind(tmp_path):

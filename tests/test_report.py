@@ -175,3 +175,46 @@ def test_combined_metrics_keyed_by_experiment(runs, tmp_path):
 )
 def test_fmt(value, unit, text):
     assert fmt(value, unit) == text
+
+
+# -- issue 18: variants, captions, departures, readable values --------------------------------
+def test_paper_literal_variant_has_its_own_verdict_and_is_not_a_goal(tmp_path):
+    from wmm_assist.report.report import VARIANT_MET, VARIANT_SHORT, render_markdown
+
+    heads = (
+        Headline("a", "default design", 0.15, "s", "<= 0.15", lambda v: v <= 0.15),
+        Headline("b", "paper-literal: barrier alone", 0.15, "s", "<= 0.15 (paper)",
+                 lambda v: v <= 0.15, variant=True),
+        Headline("c", "paper-literal: other", 0.15, "s", "<= 0.15 (paper)",
+                 lambda v: v <= 0.15, variant=True),
+    )  # fmt: skip
+    res = ExperimentResult("e", {"a": 0.04, "b": 1.46, "c": 0.1})
+    run = ExperimentRun("e", heads, res, tmp_path, 1.0)
+    rows = headline_rows([run])
+    assert [r.status for r in rows] == ["met", VARIANT_SHORT, VARIANT_MET]
+    info = RunInfo("wmm-assist reproduce", "0", datetime(2026, 1, 1, tzinfo=UTC), 1.0)
+    md = render_markdown([run], info, tmp_path)
+    assert "1 of 1 checked headline figures meet their goal." in md
+    assert "variants (rows marked 'variant'; not goals): 1 of 2 reach" in md
+    assert "## Where this departs from the paper" in md and "docs/equations.md" in md
+    assert "barrier alone = 1.46 s misses the paper's 0.15 s" in md
+
+
+def test_captions_name_the_paper_figure_and_what_to_look_for():
+    from wmm_assist.report.captions import CAPTIONS, caption
+
+    for stem in ("fig8_attractors", "fig13_joint_torques", "fig16_lift_lower", "fig19_forces"):
+        c = caption(Path(f"x/{stem}.png"))
+        assert c.paper.startswith("Fig ") and c.look_for and c.paper in c.text()
+    assert "ill-conditioned" in CAPTIONS["fig16_lift_lower"].look_for
+    assert "|dz|" in CAPTIONS["fig19_forces"].shows
+    assert caption("new_plot.png").title == "new plot"
+
+
+def test_fmt_value_is_readable():
+    from wmm_assist.report.report import fmt_value
+
+    assert fmt_value([0.12345678901234567, 2.0]) == "[0.1235, 2]"
+    assert fmt_value(list(range(12))) == "[0, 1, 2, 3, 4, 5, 6, 7, ... (12 values)]"
+    assert fmt_value({"a": 0.30000000000000004, "b": True}) == "a: 0.3, b: true"
+    assert fmt_value("text") == "text" and fmt_value(1e-9, "m") == "1.000e-09 m"

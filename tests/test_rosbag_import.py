@@ -310,3 +310,62 @@ def test_imported_recording_saves_and_loads(tmp_path):
     rec = import_bag(write_lab_bag(tmp_path / "lab.bag", "ros1"))
     back = load_recording(rec.save(tmp_path / "lab.parquet"))
     assert back == rec
+
+
+def write_wrench_only_bag(path, kind="ros1", topic="/wrench"):
+    with BagWriter(path, kind) as w:
+        for i in range(N_WRENCH):
+            w.wrench(topic, T0 + i * WRENCH_DT, (float(i), 0.0, -1.0), (0.0, 0.0, 0.1))
+    return path
+
+
+@pytest.mark.parametrize("kind", ["ros1", "mcap"])
+def test_absent_optional_topics_are_skipped_with_a_notice(tmp_path, kind):
+    path = write_wrench_only_bag(tmp_path / ("w.bag" if kind == "ros1" else "w"), kind)
+    rec = import_bag(path, optional=("/joint_states", "/odom"))
+    assert rec.names == ["t", "fx", "fy", "fz", "tx", "ty", "tz"]
+    np.testing.assert_allclose(rec["t"], np.arange(N_WRENCH) * WRENCH_DT * 1e-9, atol=1e-12)
+    assert rec["fx"].tolist() == [float(i) for i in range(N_WRENCH)]
+    src = rec.metadata["source"]
+    assert sorted(src["skipped_topics"]) == ["/joint_states", "/odom"]
+    for notice in src["skipped_topics"].values():
+        assert "/wrench (geometry_msgs/msg/WrenchStamped)" in notice
+    assert src["topics"] == {"wrench": "/wrench"} and src["reference_topic"] == "/wrench"
+    # a topic that is not optional is still an error, with the Python hint
+    with pytest.raises(RecordingError, match="pass odom_topic=None to skip it"):
+        import_bag(path, optional=("/joint_states",))
+
+
+def test_reference_falls_back_to_the_first_topic_present(tmp_path):
+    path = write_wrench_only_bag(tmp_path / "w.bag", topic="/ft")
+    rec = import_bag(path, optional=("/wrench", "/joint_states", "/odom"), wrench_topic="/ft")
+    assert rec.metadata["source"]["reference_topic"] == "/ft"
+    with pytest.raises(RecordingError, match="has none of the topics") as err:
+        import_bag(path, optional=("/wrench", "/joint_states", "/odom"))
+    assert "/ft (geometry_msgs/msg/WrenchStamped)" in str(err.value)
+
+
+def _cli(*args):
+    from wmm_assist import cli
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main([str(a) for a in args])
+    return exc.value.code or 0
+
+
+def test_cli_imports_a_wrench_only_bag_and_speaks_cli_words(tmp_path, capsys):
+    path = write_wrench_only_bag(tmp_path / "w.bag")
+    out = tmp_path / "r.csv"
+    code = _cli("import-bag", path, "--out", out)
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "notice: topic /joint_states not in the bag, skipped" in captured.err
+    assert "notice: topic /odom not in the bag" in captured.err
+    assert load_recording(out)["fx"].tolist() == [float(i) for i in range(N_WRENCH)]
+    # a topic named on the command line must be there; the hint is in the CLI's words
+    code = _cli("import-bag", path, "--out", tmp_path / "r2.csv", "--odom-topic", "/base/odom")
+    err = capsys.readouterr().err
+    assert code == RecordingError.exit_code
+    assert "pass --odom-topic '' to skip it" in err and "odom_topic=None" not in err
+    assert "/wrench (geometry_msgs/msg/WrenchStamped)" in err
+    assert not (tmp_path / "r2.csv").exists()

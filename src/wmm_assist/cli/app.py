@@ -320,7 +320,7 @@ def _write_config_used(out_dir: Path, config: Any, inputs: Sequence[Path] = ()) 
 
 def _metrics_table(title: str, headlines: Sequence[Any], metrics: dict[str, Any]) -> Table:
     from ..experiments.base import ExperimentResult
-    from ..report.report import ExperimentRun, flatten, fmt, headline_rows
+    from ..report.report import ExperimentRun, flatten, fmt, fmt_value, headline_rows
 
     table = Table(title=title)
     for col in ("metric", "value", "paper", "goal", "status"):
@@ -328,7 +328,7 @@ def _metrics_table(title: str, headlines: Sequence[Any], metrics: dict[str, Any]
     fake = ExperimentRun("", headlines, ExperimentResult("", metrics), Path("."), 0.0)
     shown = set()
     for row in headline_rows([fake]):
-        style = {"met": "green", "short": "bold red"}.get(row.status, "")
+        style = {"met": "green", "short": "bold red", "variant: differs": "red"}.get(row.status, "")
         table.add_row(
             Text(f"{row.label} ({row.key})"),
             Text(fmt(row.measured, row.unit)),
@@ -340,8 +340,7 @@ def _metrics_table(title: str, headlines: Sequence[Any], metrics: dict[str, Any]
     for key, value in flatten(metrics).items():
         if key in shown:
             continue
-        number = _number(value)
-        table.add_row(Text(key), Text(fmt(number) if number is not None else str(value)), "", "")
+        table.add_row(Text(key), Text(fmt_value(value)), "", "")
     return table
 
 
@@ -353,12 +352,6 @@ def _has(metrics: dict[str, Any], key: str) -> bool:
     except KeyError:
         return False
     return True
-
-
-def _number(value: Any) -> float | None:
-    from ..report.report import as_number
-
-    return as_number(value)
 
 
 # -- run -------------------------------------------------------------------------------------

@@ -220,7 +220,13 @@ def _load_task_model(task: str, path: Path) -> Any:
 
 
 def _sim(
-    task: str, experiment: str, model_path: Path, config: Path | None, out: Path | None, force: bool
+    task: str,
+    experiment: str,
+    model_path: Path,
+    config: Path | None,
+    out: Path | None,
+    force: bool,
+    **extra: Any,
 ) -> None:
     if not model_path.exists():
         raise ModelFileError(f"model file {model_path} does not exist")
@@ -242,17 +248,34 @@ def _sim(
             bars.start(t)
             wall = time.time()
             t0 = time.perf_counter()
-            result = simulate(model, cfg, out_dir, bars.callback(t))
+            result = simulate(model, cfg, out_dir, bars.callback(t), **extra)
             seconds = time.perf_counter() - t0
             bars.finish(t, f"sim {task}", seconds)
         if result is not None:
             result = _check_result(result, out_dir, f"{exp.module.__name__}.simulate_model", wall)
         stage.done(f"sim {task}")
     console = _stdout()
+    for note in getattr(result, "notes", None) or []:
+        if str(note).startswith("warning:"):
+            _stderr().print(Text(str(note)), soft_wrap=True)
     if result is not None:
-        shown = [h for h in exp.headlines if _has(result.metrics, h.key)]
+        heads = _sim_headlines(exp, result.metrics)
+        shown = [h for h in heads if _has(result.metrics, h.key)]
         console.print(_metrics_table(f"sim {task} ({seconds:.1f} s)", shown, result.metrics))
     console.print(Text(f"outputs: {final}"))
+
+
+def _sim_headlines(exp, metrics) -> list:
+    """The experiment's rows for a user's own model (``headlines.sim_headlines``) if it has
+    them, else its reproduction rows."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(f"{exp.module.__name__}.headlines")
+    except ImportError:
+        return list(exp.headlines)
+    rows = getattr(mod, "sim_headlines", None)
+    return rows(metrics) if callable(rows) else list(exp.headlines)
 
 
 _MODEL_IN = Annotated[Path, typer.Option("--model", "-m", help="Model file from `learn`.")]
@@ -279,12 +302,19 @@ def sim_walker(
     _sim("walker", "walker-dmp", model, config, out, force)
 
 
+_MASS = Annotated[
+    float | None,
+    typer.Option("--mass", help="Object mass, kg (default: the model's; a mismatch warns)."),
+]
+
+
 @sim_app.command("comanip")
 def sim_comanip(
     model: _MODEL_IN,
     config: _SIM_CONFIG = None,
     out: _SIM_OUT = None,
     force: _FORCE_DIR = False,
+    mass: _MASS = None,
 ) -> None:
     """Carry a payload with a learned co-manipulation model (comanip set-up)."""
-    _sim("comanip", "comanip", model, config, out, force)
+    _sim("comanip", "comanip", model, config, out, force, mass=mass)

@@ -34,6 +34,9 @@ class Headline:
     unit: str
     goal: str  # human-readable goal, e.g. ">= 0.575"
     check: Callable[[float], bool] | None = None  # None: informational
+    # a paper-literal variant: ``check`` is its verdict against the paper's figure, shown in
+    # its own row, but not a goal of the reproduction (the default design is)
+    variant: bool = False
 
     def met(self, value: float) -> bool | None:
         if self.check is None or value is None or not math.isfinite(value):

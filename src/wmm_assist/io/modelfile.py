@@ -75,11 +75,24 @@ def load_model(
     path = Path(path)
     if not path.exists():
         raise ModelFileError(f"model file {path} does not exist")
+    if path.is_dir():
+        raise ModelFileError(f"{path} is a folder, not a wmm-assist model file (.npz)")
+    with path.open("rb") as fh:
+        magic = fh.read(4)
+    if magic != b"PK\x03\x04":  # every .npz is a zip archive; anything else is not a model
+        raise ModelFileError(
+            f"{path} is not a wmm-assist model file ({_looks_like(magic, path)}); give the "
+            "model.npz that 'wmm-assist learn' wrote"
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             contents = {k: data[k] for k in data.files}
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise ModelFileError(f"model file {path} is not a readable .npz file ({exc})") from exc
+        # never repeat NumPy's advice to allow pickles: a model file holds none
+        detail = type(exc).__name__ if "pickle" in str(exc) else f"{type(exc).__name__}: {exc}"
+        raise ModelFileError(
+            f"{path} is not a wmm-assist model file (not a readable .npz: {detail})"
+        ) from exc
     raw = contents.pop(_HEADER, None)
     if raw is None:
         raise ModelFileError(f"model file {path} has no wmm-assist header")
@@ -101,3 +114,16 @@ def load_model(
     if header.get("sha256") != _digest(contents):
         raise ModelFileError(f"model file {path} is corrupt: its checksum does not match")
     return contents, header.get("params", {}), int(header["version"])
+
+
+def _looks_like(magic: bytes, path: Path) -> str:
+    """A few words on what the file seems to be, from its first bytes."""
+    if magic == b"PAR1":
+        return "it is a Parquet file, e.g. a recording"
+    if magic[:1] in (b"{", b"["):
+        return "it looks like JSON text"
+    if magic.startswith(b"\x93NUM"):
+        return "it is a bare .npy array"
+    if path.suffix.lower() in (".csv", ".txt", ".toml", ".yaml", ".yml"):
+        return f"it is a {path.suffix.lower()} text file"
+    return "it is not a .npz archive"

@@ -9,15 +9,17 @@ Reads, with the ``rosbags`` library (no ROS installation needed):
 - optionally ``geometry_msgs/msg/PoseStamped`` -> ``tool_x, tool_y, tool_z``,
   ``tool_qw .. tool_qz``.
 
-All topics are put on one time base, the stamps of the reference topic (the wrench topic by
-default): the reference topic's values are copied, the others are linearly interpolated (yaw is
+Topics listed in ``optional`` that the bag lacks are skipped; the recording's metadata
+(``source.skipped_topics``) names them and lists what the bag has. All topics are put on one
+time base, the stamps of the reference topic (the wrench topic by default, else the first topic
+imported): the reference topic's values are copied, the others are linearly interpolated (yaw is
 unwrapped first; quaternions are sign-aligned, interpolated and renormalised). The metadata names
 the bag, the topics, their message types and frames, the clock used and any rows cropped.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -34,6 +36,27 @@ POSE = "geometry_msgs/msg/PoseStamped"
 
 #: Joint names of the Kinova Gen3 (7 DoF) as published by ros_kortex.
 GEN3_JOINT_NAMES: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 8))
+
+
+class MissingTopicError(RecordingError):
+    """A topic named for import is not in the bag.
+
+    ``key`` is which source it was (``"wrench"``, ``"joints"``, ``"odom"``, ``"tool_pose"``),
+    ``topic`` its name and ``present`` the listing ``"topic (type), ..."`` of what the bag has;
+    the message's hint names the Python argument (``odom_topic=None``); the command line
+    rewords it with :meth:`hint`.
+    """
+
+    def __init__(self, path: Path, key: str, topic: str, present: str):
+        self.path, self.key, self.topic, self.present = path, key, topic, present
+        super().__init__(self.message(f"pass {_arg(key)}=None to skip it"))
+
+    def message(self, hint: str) -> str:
+        """The error text with ``hint`` (how to skip the topic) in the parentheses."""
+        return (
+            f"bag {self.path} has no topic {self.topic!r} ({hint} or name another topic); "
+            f"topics present: {self.present}"
+        )
 
 
 @dataclass
@@ -69,6 +92,7 @@ def import_bag(
     reference: str | None = None,
     clock: Literal["header", "bag"] = "header",
     outside: Literal["crop", "nan"] = "crop",
+    optional: Collection[str] = (),
 ) -> Recording:
     """Read a ROS bag into a :class:`Recording` on one time base.
 
@@ -77,18 +101,23 @@ def import_bag(
     path : path
         A ROS 1 ``.bag`` file, a ROS 2 bag folder, or a ROS 2 ``.mcap`` / ``.db3`` file.
     wrench_topic, joint_topic, odom_topic, tool_pose_topic : str or None
-        Topic names; None skips that source. A named topic missing from the bag is an error.
+        Topic names; None skips that source. A named topic missing from the bag is an error
+        (:class:`MissingTopicError`) unless it is listed in ``optional``.
     joint_names : sequence of str, length 1..7
         JointState names mapped, in order, to columns ``joint_1 .. joint_k``. Messages that hold
         none of them (e.g. a gripper's own joint states) are skipped and counted in the metadata.
     reference : str, optional
-        Topic whose stamps become ``t``; default ``wrench_topic`` (else the first topic given).
+        Topic whose stamps become ``t``; default ``wrench_topic`` (else the first topic
+        imported).
     clock : {"header", "bag"}
         Use the messages' header stamps, or the bag's receive times. A topic whose header stamps
         are all zero falls back to receive times; the metadata says so.
     outside : {"crop", "nan"}
         Reference rows outside another topic's time span are cut off ("crop") or filled with
         NaN ("nan"). The number of rows cropped is recorded.
+    optional : collection of str
+        Topic names that may be absent: they are skipped, and ``meta["source"]["skipped_topics"]``
+        maps each to a notice naming the topics the bag has. At least one topic must remain.
 
     Returns
     -------
@@ -122,20 +151,34 @@ def import_bag(
     if outside not in ("crop", "nan"):
         raise ParameterError("outside", outside, "'crop' or 'nan'")
     topics = [t for t, _ in wanted.values()]
-    ref = reference if reference is not None else topics[0]
-    if ref not in topics:
-        raise ParameterError("reference", ref, f"one of the imported topics {topics}")
+    if reference is not None and reference not in topics:
+        raise ParameterError("reference", reference, f"one of the imported topics {topics}")
+    optional = frozenset(optional)
     if not path.exists():
         raise RecordingError(f"bag {path} does not exist")
 
     is_ros1 = path.suffix == ".bag"
     store = get_typestore(Stores.ROS1_NOETIC if is_ros1 else Stores.ROS2_HUMBLE)
     series: dict[str, _Series] = {}
+    skipped: dict[str, str] = {}
     try:
         with AnyReader([path], default_typestore=store) as reader:
             present = reader.topics
-            for key, (topic, msgtype) in wanted.items():
+            listing = _listing(present)
+            for key, (topic, msgtype) in list(wanted.items()):
+                if topic not in present and topic in optional:
+                    skipped[topic] = f"not in the bag, skipped; the bag has: {listing}"
+                    del wanted[key]
+                    continue
                 _check_topic(path, topic, msgtype, present, key)
+            if not wanted:
+                raise RecordingError(
+                    f"bag {path} has none of the topics {topics}; topics present: {listing}"
+                )
+            topics = [t for t, _ in wanted.values()]
+            ref = reference if reference is not None else topics[0]
+            if ref not in topics:
+                raise RecordingError(f"bag {path}: the reference topic {ref!r} is not in the bag")
             conns = [c for c in reader.connections if c.topic in topics]
             for topic, msgtype in wanted.values():
                 series[topic] = _Series(topic, msgtype, bag=str(path))
@@ -155,16 +198,19 @@ def import_bag(
             if s.msgtype == JOINT_STATE:
                 detail = f" holding {list(names)}; names seen: {sorted(s.seen_names)}"
             raise RecordingError(f"bag {path}: topic {s.topic!r} has no messages{detail}")
-    return _align(path, series, ref, outside, clock, is_ros1, wanted, names)
+    rec = _align(path, series, ref, outside, clock, is_ros1, wanted, names)
+    rec.metadata["source"]["skipped_topics"] = skipped
+    return rec
+
+
+def _listing(present: dict) -> str:
+    text = ", ".join(f"{t} ({info.msgtype})" for t, info in sorted(present.items()))
+    return text or "(none)"
 
 
 def _check_topic(path: Path, topic: str, msgtype: str, present: dict, key: str) -> None:
     if topic not in present:
-        listing = ", ".join(f"{t} ({info.msgtype})" for t, info in sorted(present.items()))
-        raise RecordingError(
-            f"bag {path} has no topic {topic!r} (pass {_arg(key)}=None to skip it or name "
-            f"another topic); topics present: {listing or '(none)'}"
-        )
+        raise MissingTopicError(path, key, topic, _listing(present))
     have = present[topic].msgtype
     if have != msgtype:
         raise RecordingError(f"bag {path}: topic {topic!r} holds {have}, expected {msgtype}")

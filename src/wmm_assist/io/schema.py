@@ -53,7 +53,9 @@ def validate_recording(
     Raises
     ------
     RecordingError
-        One line naming the file, the column and the row: empty recording, missing column,
+        One line naming the file, the column and the row (data rows count from 1 below the
+        header, as the text errors' file lines do; a CSV's line is named too): empty recording,
+        missing column,
         non-finite value in a required column, ``t`` not strictly increasing, ``phase`` not a
         valid code, partial quaternion.
     """
@@ -89,17 +91,17 @@ def validate_recording(
         if bad.size:
             more = f" (and {bad.size - 1} more rows)" if bad.size > 1 else ""
             raise RecordingError(
-                f"{label}: required column {name!r} has {_word(rec[name][bad[0]])} at row "
-                f"{bad[0]}{more}; fill or cut those rows"
+                f"{label}: required column {name!r} has {_word(rec[name][bad[0]])} at "
+                f"{_at(rec, bad[0])}{more}; fill or cut those rows"
             )
     if "t" in rec:
-        _check_time(label, rec["t"])
+        _check_time(label, rec["t"], rec)
     if "phase" in rec:
         p = rec["phase"]
         bad = np.flatnonzero(np.isfinite(p) & ~np.isin(p, list(PHASES)))
         if bad.size:
             raise RecordingError(
-                f"{label}: column 'phase' has {p[bad[0]]} at row {bad[0]}; "
+                f"{label}: column 'phase' has {p[bad[0]]} at {_at(rec, bad[0])}; "
                 f"expected a code in {PHASES}"
             )
     quat = [n for n in ("tool_qw", "tool_qx", "tool_qy", "tool_qz") if n in rec]
@@ -110,16 +112,25 @@ def validate_recording(
     return rec
 
 
-def _check_time(label: str, t: np.ndarray) -> None:
+def _at(rec: Recording, i) -> str:
+    """Where data row ``i`` (0-based index) is, in the words of the text errors: rows count
+    from 1 below the header and, for a CSV file, the file line (header = line 1) is named."""
+    n = int(i) + 1
+    path = getattr(rec, "path", None)
+    csv = path is not None and str(path).lower().endswith(".csv")
+    return f"data row {n} (line {n + 1} of the file)" if csv else f"data row {n}"
+
+
+def _check_time(label: str, t: np.ndarray, rec: Recording) -> None:
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise RecordingError(f"{label}: column 't' has {_word(t[bad[0]])} at row {bad[0]}")
+        raise RecordingError(f"{label}: column 't' has {_word(t[bad[0]])} at {_at(rec, bad[0])}")
     bad = np.flatnonzero(np.diff(t) <= 0.0)
     if bad.size:
         i = int(bad[0]) + 1
         raise RecordingError(
-            f"{label}: column 't' is not strictly increasing at row {i} "
-            f"(t[{i - 1}] = {float(t[i - 1])!r}, t[{i}] = {float(t[i])!r}); "
+            f"{label}: column 't' is not strictly increasing at {_at(rec, i)} "
+            f"(t = {float(t[i - 1])!r} on the row before, then {float(t[i])!r}); "
             "sort or de-duplicate the rows"
         )
 

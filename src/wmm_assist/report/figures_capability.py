@@ -66,7 +66,8 @@ def plot_configurations(conf: Recording, path: Path) -> Path:
 
 
 def plot_joint_torques(holds: Mapping[str, Recording], limits, path: Path) -> Path:
-    """Fig 13: joint torques over time for both configurations, limits dashed, payload shaded."""
+    """Fig 13: joint torques over time for both configurations, limits dashed (joints 1-4) and
+    dotted (joints 5-7), payload shaded."""
     limits = np.asarray(limits, dtype=float)
     fig, axes = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True)
     cmap = plt.get_cmap("tab10")
@@ -81,7 +82,11 @@ def plot_joint_torques(holds: Mapping[str, Recording], limits, path: Path) -> Pa
             ax.axhline(lim, color="k", ls=ls, lw=0.8)
             ax.axhline(-lim, color="k", ls=ls, lw=0.8)
         ax.set_ylabel("joint torque (Nm)")
-        ax.set_title(f"{name} configuration (limits dashed: 40 Nm joints 1-4, 16 Nm joints 5-7)")
+        ax.set_ylim(-1.25 * limits[0], 1.3 * limits[0])  # room above the limit for the labels
+        ax.set_title(
+            f"{name} configuration (limits: dashed {limits[0]:g} Nm joints 1-4, "
+            f"dotted {limits[4]:g} Nm joints 5-7)"
+        )
         ax.grid(alpha=0.3)
         if t[-1] < holds["final"]["t"][-1] - 0.1:
             ax.axvline(t[-1], color="tab:red", lw=1.0)
@@ -103,8 +108,10 @@ def _shade_payload(ax, t, mass) -> None:
     for a, b in zip(edges[::2], edges[1::2], strict=True):
         t0, t1 = t[a], t[min(b, len(t) - 1)]
         ax.axvspan(t0, t1, color="0.85", zorder=0)
-        ax.text(0.5 * (t0 + t1), 0.97, f"{mass[a:b].max():g} kg", ha="center", va="top",
-                transform=ax.get_xaxis_transform(), fontsize=8)  # fmt: skip
+        # in axes coordinates above the +limit line (the y range leaves 1.25..1.3 x limit)
+        ax.text(0.5 * (t0 + t1), 0.985, f"payload {mass[a:b].max():g} kg", ha="center",
+                va="top", transform=ax.get_xaxis_transform(), fontsize=8,
+                bbox={"facecolor": "0.85", "edgecolor": "none", "pad": 1.0})  # fmt: skip
 
 
 def plot_optimisation(hist: Recording, path: Path) -> Path:

@@ -66,7 +66,11 @@ def fig15_demonstrations(key: str, demos, splits, path: Path) -> Path:
 
 
 def fig16_lift_lower_models(key: str, skill, demos, splits, path: Path) -> Path:
-    """Fig 16: GMM in (dz, f_z) for lift and lower, and the eq-25 weights w_k(z)."""
+    """Fig 16: GMM in (dz, f_z) for lift and lower, and each Gaussian's weighted eq-25
+    contribution ``w_k(z) K_k (mu_k - z)`` (their sum is ``f_est``). A least-squares ``K_k``
+    (eq 26) of a Gaussian with little weight over the data is ill-conditioned (it can be
+    thousands of N/m either sign); such Gaussians contribute large forces of opposite sign that
+    cancel in the sum, which the bottom row shows."""
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     for col, step in enumerate(("lift", "lower")):
         ax = axes[0, col]
@@ -86,15 +90,21 @@ def fig16_lift_lower_models(key: str, skill, demos, splits, path: Path) -> Path:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
         ax = axes[1, col]
-        w = skill.spring(step).gmm.responsibilities(zz[:, None])
+        spring = skill.spring(step)
+        w = spring.gmm.responsibilities(zz[:, None])  # eq-25 weights w_k(z), (N, K)
+        contrib = w * spring.stiffness * (spring.gmm.means[:, 0] - zz[:, None])  # N
         for k in range(w.shape[1]):
-            ax.plot(
-                zz, w[:, k], lw=1.0, label=f"k={k + 1}, K={skill.spring(step).stiffness[k]:.0f}"
-            )
+            ax.plot(zz, contrib[:, k], lw=1.0,
+                    label=f"k={k + 1}: K={spring.stiffness[k]:.0f} N/m")  # fmt: skip
+        ax.plot(zz, contrib.sum(axis=1), "k--", lw=1.2, label="sum = f_est")
+        worst = int(np.argmax(np.abs(spring.stiffness)))
+        ax.text(0.02, 0.03, f"largest |K|: k={worst + 1}, {spring.stiffness[worst]:.0f} N/m, "
+                f"peak weight {w[:, worst].max():.2f}", transform=ax.transAxes, fontsize=7,
+                va="bottom")  # fmt: skip
         ax.set_xlabel("vertical displacement dz (m)")
-        ax.set_ylabel("weight w_k(z)")
-        ax.set_title(f"{step}: eq-25 weights (K in N/m)")
-        ax.legend(fontsize=6, ncol=2)
+        ax.set_ylabel("w_k(z) K_k (mu_k - z) (N)")
+        ax.set_title(f"{step}: each Gaussian's eq-25 contribution")
+        ax.legend(fontsize=6, ncol=2, loc="upper right")
         ax.grid(alpha=0.3)
     fig.suptitle(f"Lift and lower models, {key}")
     return _save(fig, path)
@@ -155,7 +165,8 @@ def fig19_forces(learned: dict, path: Path) -> Path:
                 dz = np.abs(np.asarray(rep["tool_z"][m]) - rep["tool_z"][m[0]])
                 ax.plot(dz, rep["ctrl_f_est"][m], color="tab:red", lw=1.5,
                         label="reproduced f_est")  # fmt: skip
-            ax.set_xlabel(f"|dz| since the {step} began (m)")
+            # |dz|: both steps start at 0 and grow, so lift and lower share one axis direction
+            ax.set_xlabel(f"|dz| since the {step} began (m; lower: distance moved down)")
             ax.set_ylabel("vertical force (N)")
             ax.set_title(f"{key}, {step}")
             ax.grid(alpha=0.3)

@@ -150,12 +150,15 @@ def fig8_attractors(rec: Recording, model: GaitModel, path: Path) -> Path:
     ax1.set_title("cooperative DMP in the personalisation phase")
     ax1.legend(fontsize=8)
     ax1.grid(alpha=0.3)
-    ax2.plot(t, rec["ctrl_dmp_g"] - rec["base_x"], label="g - walker position")
-    ax2.plot(t, rec["ctrl_vac_vx"], label=r"$\dot x_f$ (m/s)")
+    ax2.plot(t, rec["ctrl_dmp_g"] - rec["base_x"], label="g - walker position (m, left)")
     ax2.set_xlabel("time (s)")
-    ax2.set_ylabel("m, m/s")
-    ax2.legend(fontsize=8)
+    ax2.set_ylabel("attractor lead g - walker position (m)", color="tab:blue")
     ax2.grid(alpha=0.3)
+    ax3 = ax2.twinx()  # a velocity gets its own axis, never a shared "m, m/s"
+    ax3.plot(t, rec["ctrl_vac_vx"], color="tab:orange", label=r"$\dot x_f$ (m/s, right)")
+    ax3.set_ylabel(r"VAC velocity $\dot x_f$ (m/s)", color="tab:orange")
+    lines = ax2.get_lines() + ax3.get_lines()
+    ax2.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="lower right")
     return _save(fig, path)
 
 

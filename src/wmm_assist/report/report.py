@@ -9,8 +9,6 @@ metrics (``"1kg.target_error_max_rel"``); :func:`lookup` resolves them.
 
 from __future__ import annotations
 
-import base64
-import html
 import json
 import math
 import os
@@ -21,14 +19,19 @@ from pathlib import Path
 from typing import Any
 
 from ..experiments.base import ExperimentResult, Headline
+from . import departures
+from .captions import caption
 
 MET = "met"
 SHORT = "short"
 INFO = "info"  # the headline has no goal check
 MISSING = "missing"  # the experiment ran but did not produce this metric
 NOT_RUN = "not run"  # the experiment failed or is unavailable
+VARIANT_MET = "variant: as paper"  # a paper-literal variant that reaches the paper's figure
+VARIANT_SHORT = "variant: differs"  # ... that does not (not a goal: the default design is)
 
-_MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".svg": "image/svg+xml"}
+_MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".svg": "image/svg+xml",
+         ".gif": "image/gif"}  # fmt: skip
 
 
 @dataclass
@@ -82,6 +85,7 @@ class Row:
     measured: float | None
     goal: str
     status: str
+    variant: bool = False
 
 
 # -- metrics ---------------------------------------------------------------------------------
@@ -149,8 +153,12 @@ def headline_rows(runs: Sequence[ExperimentRun]) -> list[Row]:
                     status = MISSING
                 else:
                     met = h.met(measured)
-                    status = INFO if met is None else (MET if met else SHORT)
-            rows.append(Row(run.name, h.label, h.key, h.paper, h.unit, measured, h.goal, status))
+                    if getattr(h, "variant", False) and met is not None:
+                        status = VARIANT_MET if met else VARIANT_SHORT
+                    else:
+                        status = INFO if met is None else (MET if met else SHORT)
+            rows.append(Row(run.name, h.label, h.key, h.paper, h.unit, measured, h.goal, status,
+                            getattr(h, "variant", False)))  # fmt: skip
     return rows
 
 
@@ -183,12 +191,37 @@ def fmt(value: float | None, unit: str = "") -> str:
     return f"{text} {unit}".rstrip() if unit and unit != "1" else text
 
 
+def fmt_value(value: Any, unit: str = "", limit: int = 8) -> str:
+    """Any metric value for a table: numbers as :func:`fmt`, lists as ``[a, b, ...]`` of
+    formatted numbers (at most ``limit`` shown, then ``... (N values)``), mappings as
+    ``key: value, ...``, bools as true/false, anything else as its text."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    number = as_number(value) if not isinstance(value, str) else None
+    if number is not None:
+        return fmt(number, unit)
+    if isinstance(value, Mapping):
+        return ", ".join(f"{k}: {fmt_value(v, '', limit)}" for k, v in value.items())
+    if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
+        items = list(value.tolist() if hasattr(value, "tolist") else value)
+        shown = ", ".join(fmt_value(v, "", limit) for v in items[:limit])
+        more = f", ... ({len(items)} values)" if len(items) > limit else ""
+        return f"[{shown}{more}]" + (f" {unit}" if unit and unit != "1" else "")
+    return str(value)
+
+
 def _summary(rows: Sequence[Row]) -> str:
     count = {s: sum(r.status == s for r in rows) for s in (MET, SHORT, INFO, MISSING, NOT_RUN)}
     checked = count[MET] + count[SHORT]
     text = f"{count[MET]} of {checked} checked headline figures meet their goal"
     extra = [f"{count[s]} {s}" for s in (SHORT, INFO, MISSING, NOT_RUN) if count[s]]
-    return text + (" (" + ", ".join(extra) + ")" if extra else "") + "."
+    text += (" (" + ", ".join(extra) + ")" if extra else "") + "."
+    variants = [r for r in rows if r.status in (VARIANT_MET, VARIANT_SHORT)]
+    if variants:
+        n = sum(r.status == VARIANT_MET for r in variants)
+        text += (f" Paper-literal variants (rows marked 'variant'; not goals): {n} of "
+                 f"{len(variants)} reach the paper's figure.")  # fmt: skip
+    return text
 
 
 def _figures(run: ExperimentRun) -> list[Path]:
@@ -208,6 +241,17 @@ def _rel(path: Path, base: Path) -> str:
         return Path(os.path.relpath(path, base)).as_posix()
     except ValueError:  # another drive on Windows
         return path.as_posix()
+
+
+Animations = Mapping[str, tuple[Path, str]]  # experiment -> (file, how it was drawn)
+
+
+def _animation_fact(animations: Animations | None) -> list[tuple[str, str]]:
+    if not animations:
+        return []
+    methods = sorted({m for _, m in animations.values()})
+    return [("Animations", f"{len(animations)}, drawn with {' and '.join(methods)}; one "
+             "animation.gif in each experiment's folder")]  # fmt: skip
 
 
 def _header_facts(runs: Sequence[ExperimentRun], info: RunInfo) -> list[tuple[str, str]]:
@@ -233,13 +277,15 @@ def _md_cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def render_markdown(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str | Path) -> str:
+def render_markdown(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str | Path,
+                    animations: Animations | None = None) -> str:  # fmt: skip
     """The report as Markdown; figure links are relative to ``out_dir``."""
     out_dir = Path(out_dir)
+    animations = animations or {}
     rows = headline_rows(runs)
     lines = ["# wmm-assist reproduction report", ""]
     lines += [f"- **{k}:** {_md_cell(v) if k != 'Command' else f'`{v}`'}" for k, v in
-              _header_facts(runs, info)]  # fmt: skip
+              _header_facts(runs, info) + _animation_fact(animations)]  # fmt: skip
     lines += ["", "## Headline figures", "", _summary(rows), ""]
     lines.append("| Experiment | Quantity | Paper | Measured | Goal | Status |")
     lines.append("|---|---|---|---|---|---|")
@@ -250,9 +296,15 @@ def render_markdown(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str |
             fmt(r.paper, r.unit),
             fmt(r.measured, r.unit),
             r.goal or "\u2014",
-            f"**{r.status}**" if r.status == SHORT else r.status,
+            f"**{r.status}**" if r.status in (SHORT, VARIANT_SHORT) else r.status,
         ]
         lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
+    lines += ["", "## Where this departs from the paper", ""]
+    doc = departures.equations_doc()
+    where = f"[docs/equations.md]({_rel(doc, out_dir)})" if doc else "docs/equations.md"
+    lines.append(f"Each reading of the paper and each choice is explained in {where}.")
+    lines.append("")
+    lines += [f"- {_md_cell(item)}" for item in departures.items(rows)]
     for run in runs:
         lines += ["", f"## {run.name}", ""]
         lines.append(
@@ -264,101 +316,59 @@ def render_markdown(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str |
         if run.result is not None and run.result.notes:
             lines += ["", "Notes (where the simulation differs from the paper, and why):", ""]
             lines += [f"- {_md_cell(n)}" for n in run.result.notes]
-        for fig in _figures(run):
+        figs = _figures(run)
+        if run.name in animations:
+            figs.append(animations[run.name][0])
+        for fig in figs:
             rel = _rel(fig, out_dir)
+            cap = caption(fig)
             if fig.suffix.lower() in _MIME:
-                lines += ["", f"![{fig.stem}]({rel})"]
+                lines += ["", f"![{_md_cell(cap.title)}]({rel})"]
             else:
                 lines += ["", f"Figure: [{fig.name}]({rel})"]
+            lines += ["", f"*{_md_cell(cap.text())}* (`{fig.name}`)"]
     return "\n".join(lines) + "\n"
 
 
-# -- html ------------------------------------------------------------------------------------
-_CSS = """
-body { font-family: system-ui, sans-serif; max-width: 72em; margin: 2em auto; padding: 0 1em;
-       color: #222; }
-table { border-collapse: collapse; margin: 1em 0; }
-th, td { border: 1px solid #bbb; padding: 0.3em 0.6em; text-align: left; vertical-align: top; }
-th { background: #eee; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
-td.met { background: #dff0d8; } td.short { background: #f8d7da; font-weight: bold; }
-td.missing, td.not-run { background: #fff3cd; }
-dl.facts dt { font-weight: bold; float: left; clear: left; width: 12em; }
-dl.facts dd { margin-left: 13em; }
-figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
-code { background: #f4f4f4; padding: 0 0.2em; }
-"""
+# -- html (in .html) ---------------------------------------------------------------------
+def render_html(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str | Path,
+                animations: Animations | None = None) -> str:  # fmt: skip
+    """The report as one self-contained HTML page (see :func:`.html.render_html`)."""
+    from .html import render_html as _render
 
-
-def _e(text: Any) -> str:
-    return html.escape(str(text), quote=True)
-
-
-def _embed(fig: Path) -> str:
-    mime = _MIME.get(fig.suffix.lower())
-    if not fig.is_file():
-        return f"<p>Figure {_e(fig.name)}: file missing.</p>"
-    if mime is None:
-        return f"<p>Figure {_e(fig.name)} ({_e(fig.suffix)}; not embedded).</p>"
-    data = base64.b64encode(fig.read_bytes()).decode("ascii")
-    return (
-        f'<figure><img alt="{_e(fig.stem)}" src="data:{mime};base64,{data}">'
-        f"<figcaption>{_e(fig.name)}</figcaption></figure>"
-    )
-
-
-def render_html(runs: Sequence[ExperimentRun], info: RunInfo, out_dir: str | Path) -> str:
-    """The report as one self-contained HTML page (figures embedded as base64)."""
-    out_dir = Path(out_dir)
-    rows = headline_rows(runs)
-    parts = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        "<title>wmm-assist reproduction report</title>",
-        f"<style>{_CSS}</style></head><body>",
-        "<h1>wmm-assist reproduction report</h1>",
-        '<dl class="facts">',
-    ]
-    for k, v in _header_facts(runs, info):
-        value = f"<code>{_e(v)}</code>" if k == "Command" else _e(v)
-        parts.append(f"<dt>{_e(k)}</dt><dd>{value}</dd>")
-    parts += ["</dl>", "<h2>Headline figures</h2>", f"<p>{_e(_summary(rows))}</p>"]
-    parts.append(
-        "<table><thead><tr><th>Experiment</th><th>Quantity</th><th>Paper</th>"
-        "<th>Measured</th><th>Goal</th><th>Status</th></tr></thead><tbody>"
-    )
-    for r in rows:
-        parts.append(
-            f"<tr><td>{_e(r.experiment)}</td>"
-            f"<td>{_e(r.label)}{f' <code>{_e(r.key)}</code>' if r.key else ''}</td>"
-            f'<td class="num">{_e(fmt(r.paper, r.unit))}</td>'
-            f'<td class="num">{_e(fmt(r.measured, r.unit))}</td>'
-            f"<td>{_e(r.goal or chr(0x2014))}</td>"
-            f'<td class="{r.status.replace(" ", "-")}">{_e(r.status)}</td></tr>'
-        )
-    parts.append("</tbody></table>")
-    for run in runs:
-        rel = _rel(run.out_dir, out_dir)
-        parts.append(f'<h2 id="{_e(run.name)}">{_e(run.name)}</h2>')
-        parts.append(f"<p>Outputs: <code>{_e(rel)}/</code> ({run.seconds:.1f} s).</p>")
-        if run.error:
-            parts.append(f"<p><strong>Did not run:</strong> {_e(run.error)}</p>")
-        if run.result is not None and run.result.notes:
-            parts.append("<p>Notes (where the simulation differs from the paper, and why):</p>")
-            parts.append("<ul>" + "".join(f"<li>{_e(n)}</li>" for n in run.result.notes) + "</ul>")
-        parts += [_embed(fig) for fig in _figures(run)]
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    return _render(runs, info, out_dir, animations)
 
 
 def write_report(
-    out_dir: str | Path, runs: Sequence[ExperimentRun], info: RunInfo
+    out_dir: str | Path, runs: Sequence[ExperimentRun], info: RunInfo, *, animate: bool = True
 ) -> tuple[Path, Path]:
-    """Write ``report.md`` and ``report.html`` into ``out_dir``; return their paths."""
+    """Write ``report.md`` and ``report.html`` into ``out_dir``; return their paths.
+
+    With ``animate`` (default), each experiment whose recording :mod:`.animation` knows also
+    gets an ``animation.gif`` in its folder, shown after its figures; a failure to animate is
+    reported on the page and never stops the report.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    animations: dict[str, tuple[Path, str]] = {}
+    if animate:
+        animations = _animate(runs)
     md = out_dir / "report.md"
     page = out_dir / "report.html"
-    md.write_text(render_markdown(runs, info, out_dir), encoding="utf-8")
-    page.write_text(render_html(runs, info, out_dir), encoding="utf-8")
+    md.write_text(render_markdown(runs, info, out_dir, animations), encoding="utf-8")
+    page.write_text(render_html(runs, info, out_dir, animations), encoding="utf-8")
     return md, page
+
+
+def _animate(runs: Sequence[ExperimentRun]) -> dict[str, tuple[Path, str]]:
+    from . import animation
+
+    series = {r.name: r.result.series for r in runs if r.result is not None}
+    dirs = {r.name: r.out_dir for r in runs}
+    try:
+        return animation.make_animations(series, dirs)
+    except Exception as exc:  # noqa: BLE001  an animation is never worth losing the report
+        for r in runs:
+            if r.result is not None and r.name in animation.SPECS:
+                r.result.notes.append(f"animation not made ({type(exc).__name__}: {exc})")
+        return {}

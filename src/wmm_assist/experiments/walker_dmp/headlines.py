@@ -23,6 +23,13 @@ HEADLINES: list[Headline] = [
              lambda v: abs(v / 2.25 - 1.0) <= 0.03),
     Headline("gait_speed_mps", "learned gait speed m_dot_ave", 0.1741, "m/s",
              "within 3 % of 0.1741", lambda v: abs(v / 0.1741 - 1.0) <= 0.03),
+    # the paper-literal gait clock (no phase synchronisation): verdicts against the paper
+    Headline("force_reduction_no_sync", "paper-literal (no phase sync): traction force "
+             "reduction", 0.575, "1", ">= 0.575 (paper)", lambda v: v >= 0.575, variant=True),
+    Headline("power_peak_reduction_no_sync", "paper-literal (no phase sync): peak power "
+             "reduction", 0.54, "1", ">= 0.54 (paper)", lambda v: v >= 0.54, variant=True),
+    Headline("work_reduction_no_sync", "paper-literal (no phase sync): work reduction", 0.65,
+             "1", ">= 0.65 (paper)", lambda v: v >= 0.65, variant=True),
 ]  # fmt: skip
 
 
@@ -152,3 +159,22 @@ def gait_notes(m: dict[str, float]) -> list[str]:
         for key in ("gait_period_error", "gait_speed_error")
         if abs(m[key]) > 0.03
     ]
+
+
+def sim_headlines(m: dict) -> list[Headline]:
+    """Rows for ``wmm-assist sim walker --model``: a user's own model is compared with its own
+    learned figures (not with the paper's 2.25 s and 0.1741 m/s, which describe the paper's
+    participant); the effort rows keep the paper's reductions as reference."""
+    period, speed = m.get("gait_period_s", math.nan), m.get("gait_speed_mps", math.nan)
+    rows = [h for h in HEADLINES if not h.key.startswith("gait_") and not h.variant]
+    rows += [
+        Headline("gait_period_s", "the model's learned gait period T_demo", None, "s", "info"),
+        Headline("gait_speed_mps", "the model's learned gait speed m_dot_ave", None, "m/s",
+                 "info"),
+        Headline("dmp_speed_mps", "walking speed under the cooperative DMP", speed, "m/s",
+                 "within 10 % of the model's m_dot_ave",
+                 lambda v: math.isfinite(speed) and abs(v / speed - 1.0) <= 0.10),
+    ]  # fmt: skip
+    if not math.isfinite(period):
+        rows = [h for h in rows if h.key != "gait_period_s"]
+    return rows

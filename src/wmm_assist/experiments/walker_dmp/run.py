@@ -56,8 +56,9 @@ def learn(config: DmpConfig, lab: WalkerLab, progress=None, lo: float = 0.0, hi:
     return demos, learn_from_recordings(demos, config.gait)
 
 
-def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=None, lo=0.5):
-    """VAC alone and the cooperative DMP over the same distance (and, with
+def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=None, lo=0.5,
+                hi=None):  # fmt: skip
+    """Progress goes from ``lo`` to ``hi`` (default ``lo + 0.9 (1 - lo)``). VAC alone and the cooperative DMP over the same distance (and, with
     ``compare_velocity_path``, the opt-in ``"velocity"`` reading as ``"dmp_alt"``); returns
     the recordings by name."""
     runs = [("vac", "vac", config.options), ("dmp", "dmp", config.options)]
@@ -74,8 +75,9 @@ def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=No
                         if name == "dmp_no_sync" else config.dmp),
             dmp_options=options,
         )  # fmt: skip
-        a = lo + (1.0 - lo) * 0.9 * k / n
-        b = lo + (1.0 - lo) * 0.9 * (k + 1) / n
+        top = lo + (1.0 - lo) * 0.9 if hi is None else hi
+        a = lo + (top - lo) * k / n
+        b = lo + (top - lo) * (k + 1) / n
         recs[name] = lab.run(
             ctrl, config.user, duration=config.max_duration, seed=config.seed,
             distance=config.distance, progress=sub_progress(progress, a, b, f"{name} run"),
@@ -85,23 +87,34 @@ def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=No
     return recs
 
 
-def phase_sweep(config: DmpConfig, lab: WalkerLab, progress=None) -> dict[str, float]:
+def phase_sweep(config: DmpConfig, lab: WalkerLab, progress=None, lo: float = 0.5,
+                hi: float = 0.95) -> dict[str, float]:  # fmt: skip
     """Rerun learning and personalisation with the user's gait started at each phase of
-    ``config.phase_sweep``; the ``phase_sweep_*`` metrics (:func:`.metrics.sweep_summary`)."""
+    ``config.phase_sweep``; the ``phase_sweep_*`` metrics (:func:`.metrics.sweep_summary`).
+    Progress rises from ``lo`` to ``hi`` through every run of every phase."""
     per_run = []
-    for phase in config.phase_sweep:
+    n = len(config.phase_sweep)
+    for i, phase in enumerate(config.phase_sweep):
         cfg = replace(
             config, user=replace(config.user, gait_phase=phase), compare_velocity_path=False
         )
-        _, model = learn(cfg, lab)
-        recs = personalise(cfg, model, lab)
+        a, b = lo + (hi - lo) * i / n, lo + (hi - lo) * (i + 1) / n
+        mid = a + 0.45 * (b - a)
+        tell = _relabel(progress, f"phase sweep {i + 1}/{n}: ")
+        _, model = learn(cfg, lab, tell, a, mid)
+        recs = personalise(cfg, model, lab, tell, mid, b)
         m = effort_metrics(recs["vac"], recs["dmp"])
         if "dmp_no_sync" in recs:
             m.update(no_sync_metrics(recs["vac"], recs["dmp_no_sync"]))
         per_run.append(m)
-        if progress is not None:
-            progress(0.9, f"phase sweep {phase:.2f}")
     return sweep_summary(per_run)
+
+
+def _relabel(progress, prefix: str):
+    """``progress`` with ``prefix`` before every message (None stays None)."""
+    if progress is None:
+        return None
+    return lambda fraction, message="": progress(fraction, prefix + message)
 
 
 def run(
@@ -118,10 +131,12 @@ def run(
     out_dir = Path(out_dir)
     wall = time.perf_counter()
     lab = WalkerLab()
-    demos, model = learn(config, lab, progress, 0.0, 0.45)
+    # progress fractions rise monotonically: learning, personalisation, phase sweep, figures
+    cut = (0.2, 0.4) if config.phase_sweep else (0.45, 0.95)
+    demos, model = learn(config, lab, progress, 0.0, cut[0])
     out_dir.mkdir(parents=True, exist_ok=True)
     model.save(out_dir / "gait_model.npz")
-    recs = personalise(config, model, lab, progress, 0.45)
+    recs = personalise(config, model, lab, progress, cut[0], cut[1])
     metrics = effort_metrics(recs["vac"], recs["dmp"])
     metrics.update(loop_metrics(config, model, recs))
     metrics.update(gait_metrics(model, config.user))
@@ -129,7 +144,7 @@ def run(
         metrics["arm_rate_max_radps"], *(arm_rates_max(d) for d in demos)
     )
     if config.phase_sweep:
-        metrics.update(phase_sweep(config, lab, progress))
+        metrics.update(phase_sweep(config, lab, progress, cut[1], 0.95))
     notes = effort_notes(metrics) + loop_notes(metrics) + sweep_notes(metrics)
     notes += gait_notes(metrics)
     if progress is not None:

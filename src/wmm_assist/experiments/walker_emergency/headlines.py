@@ -15,8 +15,15 @@ HEADLINES: list[Headline] = [
              "<= 0.10 (aim 0.03)", lambda v: v <= 0.10),
     Headline("drift_sweep_max_m", "worst drift over the release-time sweep", 0.10, "m",
              "<= 0.10", lambda v: v <= 0.10),
-    Headline("reaction_time_barrier_only_s", "reaction time, DMP barrier alone (no brake)",
-             0.15, "s", "info"),
+    Headline("reaction_time_barrier_only_s",
+             "paper-literal: reaction time, DMP barrier alone (no brake)", 0.15, "s",
+             "<= 0.15 (paper)", lambda v: v <= 0.15, variant=True),
+    Headline("reaction_time_paper_release_s",
+             "paper-literal: reaction time, literal release (g frozen)", 0.15, "s",
+             "<= 0.15 (paper)", lambda v: v <= 0.15, variant=True),
+    Headline("drift_after_release_paper_m",
+             "paper-literal: drift after release, literal release (g frozen)", 0.10, "m",
+             "<= 0.10 (paper)", lambda v: v <= 0.10, variant=True),
 ]  # fmt: skip
 
 

@@ -23,6 +23,7 @@ from ...core.errors import ParameterError
 from ...core.validation import nonnegative, positive
 from .comanip_plan import ComanipTaskParams, TaskPlan
 from .person import PersonOutput, as_point_state, check_time, saturate_norm
+from .plausible import plausible, plausible_hand
 from .task_hand import TaskHand, check_hand_params
 
 
@@ -74,12 +75,16 @@ class CoCarrierParams:
 
     def __post_init__(self):
         check_hand_params(self)
+        plausible_hand(self)  # ranges and sources: .plausible
         nonnegative("delay", self.delay)
         fa = self.follow_axes
         if not (isinstance(fa, tuple) and len(fa) == 3 and all(isinstance(b, bool) for b in fa)):
             raise ParameterError("follow_axes", fa, "a tuple of 3 bools (x, y, z)")
         positive("follow_lag", self.follow_lag)
         nonnegative("follow_stiffness", self.follow_stiffness)
+        plausible("delay", self.delay, "reaction_delay")
+        plausible("follow_lag", self.follow_lag, "time_constant")
+        plausible("follow_stiffness", self.follow_stiffness, "drag_stiffness")
 
 
 class CoCarrier(TaskHand):

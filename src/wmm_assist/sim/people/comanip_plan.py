@@ -20,6 +20,7 @@ import numpy as np
 from ...core.errors import ParameterError
 from ...core.validation import finite_array, in_range, nonnegative, positive
 from .minjerk import min_jerk_unit
+from .plausible import plausible
 
 PHASES = ("rest", "lift", "carry", "lower")
 """Phase labels, in the order of their integer codes (0..3)."""
@@ -76,6 +77,16 @@ class ComanipTaskParams:
         in_range("duration_jitter", self.duration_jitter, 0.0, 0.5)
         in_range("displacement_jitter", self.displacement_jitter, 0.0, 0.5)
         nonnegative("bulge_max", self.bulge_max)
+        # what people can do (ranges and sources: .plausible)
+        plausible("lift_height", self.lift_height)
+        plausible("lower_height", self.lower_height, "lift_height")
+        plausible("carry_xy", float(np.linalg.norm(xy)), "carry_distance")
+        for name in ("lift_duration", "carry_duration", "lower_duration"):
+            plausible(name, getattr(self, name), "movement_duration")
+        for name in ("start_rest", "end_rest"):
+            plausible(name, getattr(self, name), "pause")
+        plausible("pause_range[1]", pr[1], "pause")
+        in_range("bulge_max", self.bulge_max, 0.0, 0.5)
 
 
 @dataclass(frozen=True)

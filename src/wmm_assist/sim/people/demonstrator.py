@@ -22,8 +22,9 @@ import numpy as np
 
 from ...core.errors import ParameterError
 from ...core.validation import finite_array, in_range
-from .comanip_plan import ComanipTaskParams, TaskPlan
+from .comanip_plan import PHASES, ComanipTaskParams, TaskPlan
 from .person import PersonOutput, as_point_state, check_time, saturate_norm
+from .plausible import plausible_hand
 from .task_hand import TaskHand, check_hand_params
 
 
@@ -74,6 +75,7 @@ class DemonstratorParams:
 
     def __post_init__(self):
         check_hand_params(self)
+        plausible_hand(self)  # ranges and sources: .plausible
         for name in ("assumed_inertia", "assumed_damping"):
             arr = finite_array(name, getattr(self, name), (3,))
             if np.any(arr < 0):
@@ -121,7 +123,8 @@ class Demonstrator(TaskHand):
         Returns
         -------
         PersonOutput
-            ``force`` (3,) N; ``log`` with ``phase``, ``p_ref`` (3,), ``v_ref`` (3,),
+            ``force`` (3,) N; ``log`` with ``phase``, ``phase_code`` (the index of ``phase`` in
+            :data:`~.comanip_plan.PHASES`, the segmentation's ground truth), ``p_ref`` (3,), ``v_ref`` (3,),
             ``support`` (N), ``f_hand`` (3,) (spring-damper part, N), ``saturated``.
         """
         t, dt = check_time(t, dt)
@@ -136,8 +139,12 @@ class Demonstrator(TaskHand):
         raw = f_hand + f_ff + self._noise_vec()
         raw[2] += support
         force, saturated = saturate_norm(raw, p.force_max)
+        phase = self.plan_.phase(t)
         log = {
-            "phase": self.plan_.phase(t),
+            "phase": phase,
+            # ground truth of the step segmentation: the plan's phase code (PHASES index:
+            # 0 rest, 1 lift, 2 carry, 3 lower), logged as the ``demonstrator_phase_code`` column
+            "phase_code": float(PHASES.index(phase)),
             "p_ref": p_ref,
             "v_ref": v_ref,
             "support": support,

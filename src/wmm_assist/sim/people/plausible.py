@@ -14,7 +14,17 @@ prior's ranges are narrower, see docs/people.md). Sources:
   arms (Mussa-Ivaldi, Hogan & Bizzi 1985, J Neurosci 5:2732-2743; Tsuji et al. 1995, Biol
   Cybern 72:475-485);
 - body mass 30-200 kg; forces at the handles up to 500 N (about a body weight of a light adult);
-- object mass 0-20 kg for two-person carrying tasks.
+- object mass 0-20 kg for two-person carrying tasks (occupational guidance puts the load a
+  person lifts repeatedly at up to 25 kg for young men and far less for older women: HSE
+  L23 "Manual handling" guidelines, 2016; ISO 11228-1:2021);
+- hand reach (arm length from shoulder to handle) up to 1 m (adult arm span about 1.6-1.9 m);
+- a yaw torque on two handles up to 100 N m (500 N of difference at a 0.2 m half-spacing);
+- lift or lower heights up to 1.5 m (floor to above the shoulder) and carries up to 20 m (a
+  room or a corridor); point-to-point human movements take 0.2 s or more (Flash & Hogan 1985,
+  J Neurosci 5:1688-1703) and a step of a shared task at most a minute; pauses up to a minute;
+- the time constants of a person's starts and stops, and of a compliant follower's lag, up to
+  5 s (the reaction delay above is bounded at 2 s: simple reaction times are 0.2-0.5 s even for
+  older adults, Woods et al. 2015, Front Hum Neurosci 9:131).
 """
 
 from __future__ import annotations
@@ -46,6 +56,15 @@ RANGES = MappingProxyType(
         "cv": (0.0, 0.3, "(coefficient of variation)", False),
         "fatigue_per_min": (0.0, 0.2, "(fraction per minute)", False),
         "reaction_gain": (0.0, 500.0, "N s/m", False),
+        "hand_force": (0.0, 500.0, "N", False),
+        "hand_torque": (-100.0, 100.0, "N m", False),
+        "drag_stiffness": (0.0, 5000.0, "N/m", False),
+        "reach": (0.0, 1.0, "m", True),
+        "lift_height": (0.0, 1.5, "m", True),
+        "carry_distance": (0.0, 20.0, "m", True),
+        "movement_duration": (0.2, 60.0, "s", False),
+        "pause": (0.0, 60.0, "s", False),
+        "time_constant": (0.0, 5.0, "s", False),
     }
 )
 
@@ -65,3 +84,13 @@ def plausible(name: str, value, kind: str | None = None) -> float:
             name, value, f"a number in {lb}{low:g}, {high:g}] {unit} (plausible for a person)"
         )
     return v
+
+
+def plausible_hand(p) -> None:
+    """Check the person fields shared by the demonstrator's and co-carrier's parameters."""
+    plausible("stiffness", p.stiffness, "hand_stiffness")
+    plausible("damping", p.damping, "hand_damping")
+    plausible("force_max", p.force_max, "push_max")
+    plausible("object_mass", p.object_mass)
+    plausible("support_ramp", p.support_ramp, "time_constant")
+    plausible("force_noise", p.force_noise)

@@ -63,6 +63,9 @@ WALKER_EVENTS: EventSpec = MappingProxyType(
         # let go of the handles (all forces 0) / take hold again
         "release": {},
         "grab": {},
+        # the reset gesture of a latched stop (docs/safety.md): let go for `pause` s, take
+        # hold again and keep still (not walking) until a later `go`
+        "regrip": {"pause": (0.5, positive)},
     }
 )
 """Events the :class:`~wmm_assist.sim.people.walker_user.WalkerUser` understands."""

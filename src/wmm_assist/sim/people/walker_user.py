@@ -24,7 +24,9 @@ so they stop when the walker stops. Invariants: the body never enters the walker
 They lean on the handles: ``f_z = -clip(L(t) + w A sin(2 pi t / T + phi), 0, f_z_max)`` (a
 stumble presses down harder for a while). Yaw torque (``tau_z`` in the log) is
 ``yaw_torque``, 0 by default. A :class:`~wmm_assist.sim.people.timeline.Timeline` scripts events
-(``stop``, ``go``, ``pace``, ``lean``, ``stumble``, ``release``, ``grab``).
+(``stop``, ``go``, ``pace``, ``lean``, ``stumble``, ``release``, ``grab``, ``regrip``: the reset
+gesture of a latched stop, docs/safety.md: stop walking, let go for ``pause`` s, take hold
+again and stand still until a ``go``).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from ...core.errors import ParameterError
 from ...core.validation import in_range, nonnegative, positive
 from .person import PersonOutput, as_point_state, check_time, saturate_norm, seed_streams
 from .person import unit_vector as _unit
+from .plausible import plausible
 from .timeline import WALKER_EVENTS, Event, Timeline
 
 
@@ -145,6 +148,25 @@ class WalkerUserParams:
         in_range("speed_jitter", self.speed_jitter, 0.0, 0.5)
         in_range("period_jitter", self.period_jitter, 0.0, 0.5)
         nonnegative("force_noise", self.force_noise)
+        self._check_plausible()
+
+    def _check_plausible(self) -> None:
+        """Refuse values no person has (ranges and sources: :mod:`.plausible`)."""
+        plausible("mean_speed", self.mean_speed)
+        plausible("gait_period", self.gait_period)
+        plausible("arm_stiffness", self.arm_stiffness)
+        plausible("arm_damping", self.arm_damping)
+        plausible("push_max", self.push_max)
+        for name in ("comfort_force", "stop_force", "vertical_max"):
+            plausible(name, getattr(self, name), "hand_force")
+        for name in ("min_reach", "rest_reach", "max_reach"):
+            plausible(name, getattr(self, name), "reach")
+        plausible("lean_load", self.lean_load, "support_load")
+        plausible("lean_amplitude", self.lean_amplitude, "support_swing")
+        plausible("yaw_torque", self.yaw_torque, "hand_torque")
+        plausible("speed_time_constant", self.speed_time_constant, "time_constant")
+        plausible("approach_speed", self.approach_speed, "speed")
+        plausible("force_noise", self.force_noise)
 
 
 class WalkerUser:
@@ -199,6 +221,7 @@ class WalkerUser:
         self._pace_target = 1.0
         self._lean = (0.0, p.lean_load, p.lean_load, 0.0)  # t0, from, to, duration
         self._stumble: tuple[float, float, float, float, bool] | None = None
+        self._regrab_at = math.inf
 
     @property
     def holding(self) -> bool:
@@ -259,6 +282,13 @@ class WalkerUser:
             self._w * self._pace * self.mean_speed_ * (1.0 + p.speed_amplitude * math.sin(omega_t))
         )
 
+        if not math.isinf(self._regrab_at) and t >= self._regrab_at:
+            # the re-grip: take hold again where they stand
+            self._regrab_at = math.inf
+            self._want_hold = True
+            if gap <= p.max_reach:
+                self._holding = True
+                events.append("grabbed")
         if self._holding and gap > p.max_reach:
             self._holding = False
             events.append("released")
@@ -344,6 +374,11 @@ class WalkerUser:
         elif ev.name == "release":
             self._holding = False
             self._want_hold = False
+        elif ev.name == "regrip":
+            self._w_target = 0.0
+            self._holding = False
+            self._want_hold = False
+            self._regrab_at = t + float(prm["pause"])
         elif ev.name == "grab":
             self._want_hold = True
 
