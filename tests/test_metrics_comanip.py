@@ -12,11 +12,16 @@ import pytest
 
 from wmm_assist.experiments.comanip.metrics import (
     carry_profiles,
+    force_mae_rel,
+    reached_by_skill,
     reproduction_metrics,
     skill_metrics,
     split_errors,
+    step_boundary_error_s,
     step_forces,
+    target_error_max_rel,
     target_errors,
+    velocity_mae_rel,
 )
 from wmm_assist.io.recording import Recording
 from wmm_assist.skills.comanip import StepSplit
@@ -131,7 +136,11 @@ def test_target_errors_of_known_displacements_and_a_missing_step():
                                                   "lower": 0.16})  # fmt: skip
     assert np.allclose(reached, [0.15, 0.99, -1.35, 0.16])
     assert rel == pytest.approx([0.01 / H, 0.1, 0.0, 0.0])
-    assert m["target_error_max_rel"] == pytest.approx(0.1)
+    # per axis the carry's x is worst; per step (distance over the step's length) the lift:
+    # lift 0.01 / 0.16 against carry 0.09 / |(0.9, -1.35)|
+    assert m["target_error_axis_max_rel"] == pytest.approx(0.1)
+    assert m["target_error_step_rel"]["carry"] == pytest.approx(0.09 / math.hypot(0.9, 1.35))
+    assert m["target_error_max_rel"] == pytest.approx(0.01 / H)
     _, rel, m = target_errors(CFG.targets, {"lift": 0.16})  # carry never ended
     assert math.isnan(rel[1]) and m["target_error_max_rel"] == math.inf
 
@@ -143,3 +152,39 @@ def test_skill_metrics_support_force_is_the_weight_share():
     assert m["stable_support_force_N"] == pytest.approx(0.37 * 5.0 * 9.81)
     assert m["demo_displacement_mean_m"] == [0.16, 0.9, -1.35, 0.16]
     assert m["stiffness_residual_rms_N"] == 0.3
+
+
+def test_target_error_is_a_distance_over_the_step_length_not_per_axis():
+    # a carry that is level in y and misses by 2 cm sideways: per axis the y error would divide
+    # by 0; per step it is 0.02 / 0.9
+    tg = (0.16, 0.9, 0.0, 0.16)
+    got = target_error_max_rel(tg, {"lift": 0.16, "carry": (0.9, 0.02), "lower": 0.16})
+    assert got == pytest.approx(0.02 / 0.9)
+    # the table under the lower: table-aware against the table, printed against the target
+    rec = {"lift": 0.16, "carry": (0.9, 0.0), "lower": 0.15, "lower_to_table": 0.15}
+    assert target_error_max_rel(tg, rec) == pytest.approx(0.0)
+    assert target_error_max_rel(tg, rec, table_aware=False) == pytest.approx(0.01 / 0.16)
+    assert target_error_max_rel(tg, {"lift": 0.16}) == math.inf
+
+
+def test_force_and_velocity_mae_rel_known_answers():
+    f = np.array([1.0, 2.0, 3.0])
+    assert force_mae_rel(f, f + np.array([1.0, -1.0, 1.0]), 10.0) == pytest.approx(0.1)
+    assert force_mae_rel(f, f, 0.0) == math.inf and force_mae_rel([], [], 1.0) == math.inf
+    v = np.array([[0.1, 0.0], [0.2, -0.1]])
+    dv = np.array([[0.01, 0.03], [0.01, 0.03]])
+    cmd = np.array([[0.2, -0.3], [0.1, 0.0]])
+    # x: 0.01 / 0.2 = 0.05; y: 0.03 / 0.3 = 0.1 -> the worst axis
+    assert velocity_mae_rel(v + dv, v, cmd) == pytest.approx(0.1)
+    assert velocity_mae_rel(v, v, np.zeros((1, 2))) == math.inf
+
+
+def test_step_boundary_error_and_reached_by_skill():
+    truth = {"lift": (1.0, 4.0), "carry": (4.5, 12.0), "lower": (12.5, 15.5)}
+    det = {"lift": (1.1, 3.95), "carry": (4.5, 12.3), "lower": (12.4, 15.5)}
+    assert step_boundary_error_s(det, truth) == pytest.approx(0.3)
+    assert step_boundary_error_s(truth, truth) == 0.0
+    assert step_boundary_error_s({"lift": (1.0, 4.0)}, truth) == math.inf
+    assert reached_by_skill({"lift": "reached", "carry": "reached", "lower": "reached"}) == 1.0
+    assert reached_by_skill({"lift": "reached", "carry": "timeout", "lower": "table"}) == 1 / 3
+    assert reached_by_skill({}) == 0.0

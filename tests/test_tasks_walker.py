@@ -1,6 +1,7 @@
 """The walker task controller: frames, eq 2 on the base only, safety, DMP mode, learning."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,9 +11,17 @@ from wmm_assist.core.types import RobotState, WrenchSample
 from wmm_assist.io.recording import Recording
 from wmm_assist.robot import presets
 from wmm_assist.robot.model import WmmModel
+from wmm_assist.safety import HandsOnParams, WalkerSafetyParams
 from wmm_assist.skills.walker import WalkerController, WalkerDmpOptions, learn_from_recordings
 
 MODEL = WmmModel(end_effector="walker")
+#: These tests feed constant, noise-free wrenches, which the safety layer rejects as a frozen
+#: signal and as a hand that is not alive (a bag or a tare error, issue 13); the monitors that
+#: need a live signal are off here (tests/test_safety_walker.py covers them).
+CONST = WalkerSafetyParams(
+    frozen_check=False, bias_check=False, hands_on=HandsOnParams(require_live=False)
+)
+NO_FALLS = replace(CONST, falls_check=False)
 
 
 def make_state(t, wrench_world, yaw=0.0, stamp=None):
@@ -43,7 +52,7 @@ def run_const(ctrl, wrench, n=300, yaw=0.0, dt=0.01):
 
 
 def test_forward_push_moves_handle_forward_with_base_only():
-    ctrl = WalkerController("vac", robot_model=MODEL)
+    ctrl = WalkerController("vac", robot_model=MODEL, safety=CONST)
     yaw = 0.7
     f_world = np.array([20.0 * math.cos(yaw), 20.0 * math.sin(yaw), -10.0, 0.0, 0.0, 0.0])
     cmds = run_const(ctrl, f_world, yaw=yaw)
@@ -70,7 +79,7 @@ def test_leaning_slows_proposed_not_conventional():
     v = {}
     for mode in ("vac", "conventional"):
         for name, w in (("light", push), ("heavy", lean)):
-            ctrl = WalkerController(mode, robot_model=MODEL)
+            ctrl = WalkerController(mode, robot_model=MODEL, safety=CONST)
             run_const(ctrl, w)
             v[mode, name] = ctrl.signals()["cmd_vx"]
     assert v["vac", "heavy"] < v["vac", "light"] - 0.05
@@ -79,7 +88,7 @@ def test_leaning_slows_proposed_not_conventional():
 
 def test_torque_taken_about_the_handle_centre():
     # a lateral force at the handle centre has no yaw torque about it (the sensor sees r x f)
-    ctrl = WalkerController("vac", robot_model=MODEL)
+    ctrl = WalkerController("vac", robot_model=MODEL, safety=CONST)
     st = make_state(0.0, np.zeros(6))
     p_s = MODEL.fk(st.q, "ft_sensor")[0]
     r = st.tool_pos - p_s
@@ -91,7 +100,7 @@ def test_torque_taken_about_the_handle_centre():
 
 @pytest.mark.parametrize("mode", ["vac", "conventional", "learning"])
 def test_nan_sample_never_gives_nan_command(mode):
-    ctrl = WalkerController(mode, robot_model=MODEL)
+    ctrl = WalkerController(mode, robot_model=MODEL, safety=CONST)
     run_const(ctrl, [25.0, 3.0, -10.0, 0, 0, 0.5], n=100)
     assert ctrl.signals()["cmd_vx"] > 0.0
     bad = [math.nan, 0.0, -10.0, 0, 0, 0]
@@ -104,7 +113,7 @@ def test_nan_sample_never_gives_nan_command(mode):
 
 
 def test_stale_sample_stops():
-    ctrl = WalkerController("vac", robot_model=MODEL)
+    ctrl = WalkerController("vac", robot_model=MODEL, safety=CONST)
     run_const(ctrl, [25.0, 0, -10.0, 0, 0, 0], n=100)
     for k in range(40):
         c = ctrl.step(0.01, make_state(2.0 + 0.01 * k, [25.0, 0, -10.0, 0, 0, 0], stamp=1.0))
@@ -112,23 +121,23 @@ def test_stale_sample_stops():
 
 
 def test_no_sample_yet_stands_still():
-    ctrl = WalkerController("vac", robot_model=MODEL)
+    ctrl = WalkerController("vac", robot_model=MODEL, safety=CONST)
     c = ctrl.step(0.01, make_state(0.0, None))
     np.testing.assert_array_equal(c.wheel_rates, np.zeros(4))
     assert not ctrl.events
 
 
 def test_velocity_limit_respected_for_huge_push():
-    ctrl = WalkerController("vac", robot_model=MODEL)
+    ctrl = WalkerController("vac", robot_model=MODEL, safety=CONST)
     run_const(ctrl, [450.0, 0, -5.0, 0, 0, 0], n=500)
-    assert abs(ctrl.signals()["cmd_vx"]) <= ctrl.limits.velocity_max[0] + 1e-12
+    assert abs(ctrl.signals()["cmd_vx"]) <= ctrl.limits.v_forward + 1e-12
 
 
 def test_bad_mode_and_missing_model():
     with pytest.raises(ParameterError, match="mode"):
-        WalkerController("fast", robot_model=MODEL)
+        WalkerController("fast", robot_model=MODEL, safety=CONST)
     with pytest.raises(ParameterError, match="model"):
-        WalkerController("dmp", robot_model=MODEL)
+        WalkerController("dmp", robot_model=MODEL, safety=CONST)
 
 
 def synthetic_recording(T=2.25, v=0.1741, a=0.3, duration=15.0, dt=0.01):
@@ -157,7 +166,7 @@ def test_learn_from_recordings_and_paths(tmp_path, gait_model):
 
 
 def test_dmp_mode_moves_with_contact_and_stops_on_stumble(gait_model):
-    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL)
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, safety=CONST)
     cmds = run_const(ctrl, [0.0, 0.0, -10.0, 0, 0, 0], n=300)  # leaning only: Delta1 = 1
     sig = ctrl.signals()
     assert sig["dmp_delta1"] == 1.0 and sig["cmd_vx"] > 0.05
@@ -172,7 +181,7 @@ def test_dmp_mode_moves_with_contact_and_stops_on_stumble(gait_model):
 
 
 def test_dmp_mode_sensor_fault_wins(gait_model):
-    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL)
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, safety=CONST)
     run_const(ctrl, [0.0, 0.0, -10.0, 0, 0, 0], n=200)
     v0 = ctrl.signals()["cmd_vx"]
     assert v0 > 0.05
@@ -198,7 +207,9 @@ def _walk_then_stumble(ctrl, n_walk=300, n_stumble=200):
 
 def test_emergency_brake_ramps_at_the_emergency_deceleration(gait_model):
     opts = WalkerDmpOptions(emergency_decel=3.0)
-    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+    ctrl = WalkerController(
+        "dmp", model=gait_model, robot_model=MODEL, safety=CONST, dmp_options=opts
+    )
     v0, cmds, vx = _walk_then_stumble(ctrl)
     assert v0 > 0.1
     dt = 0.01
@@ -218,37 +229,48 @@ def test_emergency_brake_ramps_at_the_emergency_deceleration(gait_model):
 
 def test_barrier_only_is_slower_than_the_brake(gait_model):
     opts = WalkerDmpOptions(emergency_brake=False)
-    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+    # the paper-literal variant: the DMP's own emergency rule and barrier, no fall patterns
+    ctrl = WalkerController(
+        "dmp", model=gait_model, robot_model=MODEL, safety=NO_FALLS, dmp_options=opts
+    )
     v0, cmds, vx = _walk_then_stumble(ctrl, n_stumble=60)
     n_ramp = math.ceil(v0 / 0.03)
     assert abs(vx[n_ramp]) > 0.01  # the barrier alone has not stopped the command yet
     assert not any(c.emergency for c in cmds)
-    assert np.all(np.isfinite(vx)) and np.all(np.abs(vx) <= ctrl.limits.velocity_max[0])
+    assert np.all(np.isfinite(vx)) and np.all(np.abs(vx) <= ctrl.limits.v_forward)
 
 
-def test_brake_releases_with_the_dmp(gait_model):
-    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL)
+def test_brake_stays_latched_until_reset(gait_model):
+    """Issue 13: the emergency latches (no self-release once the load looks normal); an explicit
+    reset releases the brake and the DMP restarts from rest."""
+    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, safety=CONST)
     _walk_then_stumble(ctrl, n_stumble=50)
-    # back to a normal load: the DMP clears once its own state is at rest; so does the brake
-    for k in range(600):
+    for k in range(600):  # back to a normal load: stays latched
         c = ctrl.step(0.01, make_state(3.5 + 0.01 * k, [0.0, 0.0, -10.0, 0, 0, 0]))
-        if ctrl.signals()["dmp_delta2"] == 0.0:
-            break
+        assert c.emergency and np.all(c.wheel_rates == 0.0)
+    assert ctrl.signals()["dmp_delta2"] == 1.0
+    ctrl.request_reset()
+    c = ctrl.step(0.01, make_state(9.5, [0.0, 0.0, -10.0, 0, 0, 0]))
     assert ctrl.signals()["dmp_delta2"] == 0.0
     assert not c.emergency and ctrl.signals()["brake"] == 0.0
     assert any(e[1] == "dmp:released" for e in ctrl.events)
+    assert any(e[1] == "safety:reset" for e in ctrl.events)
 
 
 def test_anchor_on_release_stops_the_command(gait_model):
     ends = {}
     for anchor in (False, True):
         opts = WalkerDmpOptions(anchor_on_release=anchor)
-        ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+        # no fall patterns: letting go while moving would be a load-loss emergency (issue 13)
+        ctrl = WalkerController(
+            "dmp", model=gait_model, robot_model=MODEL, safety=NO_FALLS, dmp_options=opts
+        )
         run_const(ctrl, [0.0, 0.0, -10.0, 0, 0, 0], n=300)
         ctrl.step(0.01, make_state(3.0, [0.0, 0.0, 0.0, 0, 0, 0]))  # lets go: Delta1 = 0
         sig = ctrl.signals()
         assert sig["dmp_delta1"] == 0.0
-        ends[anchor] = (sig["cmd_vx"], sig["dmp_g"] - sig["dmp_m"])
+        # the DMP's own command (the final command then decelerates at the declared limit)
+        ends[anchor] = (sig["dmp_m_dot"], sig["dmp_g"] - sig["dmp_m"])
     assert ends[True] == (0.0, 0.0)  # re-anchored: g = m, n = 0
     assert ends[False][0] > 0.05 and ends[False][1] > 0.0  # paper: closes g - m
 
@@ -256,7 +278,9 @@ def test_anchor_on_release_stops_the_command(gait_model):
 def test_velocity_path_adds_xdot_f(gait_model):
     # constant push, no lean: the VAC's xdot_f goes straight into the command
     opts = WalkerDmpOptions(xf_path="velocity")
-    ctrl = WalkerController("dmp", model=gait_model, robot_model=MODEL, dmp_options=opts)
+    ctrl = WalkerController(
+        "dmp", model=gait_model, robot_model=MODEL, safety=CONST, dmp_options=opts
+    )
     run_const(ctrl, [20.0, 0.0, -5.0, 0, 0, 0], n=50)
     sig = ctrl.signals()
     assert sig["vac_vx"] > 0.0

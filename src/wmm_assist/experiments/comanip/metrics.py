@@ -10,11 +10,26 @@ Recordings: ``tool_x/y/z`` (m), ``tool_vx/vy`` (m/s), ``demonstrator_fz`` (N, de
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 from ...io.recording import Recording
 from ...skills.comanip import STEPS
+from . import step_metrics as _steps
+from .step_metrics import reached_by_skill, step_error_rel
+
+__all__ = [
+    "force_mae_rel",
+    "reached_by_skill",
+    "reproduction_metrics",
+    "split_errors",
+    "step_boundary_error_s",
+    "step_error_rel",
+    "target_error_max_rel",
+    "target_errors",
+    "velocity_mae_rel",
+]
 
 _GRID = 101
 GRAVITY = 9.81  # m/s^2, as the simulated people use
@@ -38,12 +53,22 @@ def _window(rec: Recording, mode: float, axis: str, target: float, onset: float 
     return m[moved[0]], m[-1] + 1
 
 
-def step_forces(demos: list[Recording], splits, step: str) -> np.ndarray:
-    """Demonstrator force (N) over ``step``, each demo on normalised time, (n_demos, GRID)."""
+def demo_force_z(rec: Recording, static_load=None) -> np.ndarray:
+    """The demonstrator's vertical force (N) of a demonstration: with ``static_load`` (3,) N
+    the robot's estimate, the measured ``fz`` minus the payload's static load (what the skill
+    learns from); without it the simulator's ground truth ``demonstrator_fz``."""
+    if static_load is None:
+        return np.asarray(rec["demonstrator_fz"], dtype=float)
+    return np.asarray(rec["fz"], dtype=float) - float(np.asarray(static_load)[2])
+
+
+def step_forces(demos: list[Recording], splits, step: str, static_load=None) -> np.ndarray:
+    """Demonstrator force (N, :func:`demo_force_z`) over ``step``, each demo on normalised
+    time, (n_demos, GRID)."""
     out = []
     for rec, sp in zip(demos, splits, strict=True):
         a, b = sp.bounds(step)
-        out.append(_resample(np.asarray(rec["demonstrator_fz"][a:b])))
+        out.append(_resample(demo_force_z(rec, static_load)[a:b]))
     return np.array(out)
 
 
@@ -81,11 +106,13 @@ def target_errors(targets, reached_: dict) -> tuple[np.ndarray, np.ndarray, dict
     reached = np.array([reached_.get("lift", math.nan),
                         *reached_.get("carry", (math.nan, math.nan)),
                         reached_.get("lower", math.nan)])  # fmt: skip
-    printed = np.abs(reached - tg) / np.abs(tg)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a level axis: inf/NaN per axis
+        printed = np.abs(reached - tg) / np.abs(tg)
     goal = tg.copy()
     to_table = reached_.get("lower_to_table", math.inf)
     goal[3] = min(tg[3], to_table)
-    rel = np.abs(reached - goal) / np.abs(tg)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(reached - goal) / np.abs(tg)
 
     def as_dict(v):
         return dict(zip(TARGET_AXES, (float(x) for x in v), strict=True))
@@ -93,20 +120,73 @@ def target_errors(targets, reached_: dict) -> tuple[np.ndarray, np.ndarray, dict
     def worst(v):
         return float(np.max(v)) if np.all(np.isfinite(v)) else math.inf
 
+    by_step = _steps.target_errors(_steps.step_vectors(*reached), _steps.step_vectors(*tg),
+                                   _steps.step_vectors(*goal))  # fmt: skip
+    by_step_printed = _steps.target_errors(_steps.step_vectors(*reached),
+                                           _steps.step_vectors(*tg))  # fmt: skip
     return (
         reached,
         rel,
         {
             "lower_destination_m": float(goal[3]),
+            # the goal metric: per step the distance to the target over the step's length
+            "target_error_step_rel": {s: by_step[f"target_error_{s}_rel"] for s in STEPS},
+            "target_error_max_rel": by_step["target_error_max_rel"],
+            "target_error_printed_max_rel": by_step_printed["target_error_max_rel"],
+            # per axis (the earlier reading), kept beside it
             "target_error_rel": as_dict(rel),
-            "target_error_max_rel": worst(rel),
+            "target_error_axis_max_rel": worst(rel),
             "target_error_printed_rel": as_dict(printed),
-            "target_error_printed_max_rel": worst(printed),
+            "target_error_axis_printed_max_rel": worst(printed),
         },
     )
 
 
-def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
+def target_error_max_rel(targets, reached_: dict, table_aware: bool = True) -> float:
+    """The worst step's distance to its target over the step's length (``targets`` as in
+    :func:`target_errors`); ``table_aware``: the lower's goal is the table when nearer."""
+    errs = target_errors(targets, reached_)[2]
+    return errs["target_error_max_rel" if table_aware else "target_error_printed_max_rel"]
+
+
+def force_mae_rel(f_reproduced, f_demonstrated, f_peak: float) -> float:
+    """Mean |reproduced - demonstrated| force over the peak demonstrated force (both (n,), N,
+    sampled at the same points); ``inf`` for empty input or a zero peak."""
+    a = np.asarray(f_reproduced, dtype=float)
+    b = np.asarray(f_demonstrated, dtype=float)
+    if a.shape != b.shape or a.size == 0 or not float(f_peak) > 0.0:
+        return math.inf
+    return float(np.mean(np.abs(a - b)) / float(f_peak))
+
+
+def velocity_mae_rel(v_reproduced, v_demonstrated, v_commanded) -> float:
+    """Worst axis of mean |reproduced - demonstrated| velocity over the largest |commanded|
+    velocity of that axis; inputs (n, D) m/s on a common grid (``v_commanded`` (m, D))."""
+    a = np.atleast_2d(np.asarray(v_reproduced, dtype=float))
+    b = np.atleast_2d(np.asarray(v_demonstrated, dtype=float))
+    c = np.atleast_2d(np.asarray(v_commanded, dtype=float))
+    if a.shape != b.shape or a.size == 0 or c.shape[1] != a.shape[1]:
+        return math.inf
+    vmax = np.max(np.abs(c), axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.mean(np.abs(a - b), axis=0) / vmax
+    rel = np.where(vmax > 0, rel, math.inf)
+    return float(np.max(rel))
+
+
+def step_boundary_error_s(detected: dict, truth: dict) -> float:
+    """Largest |detected - true| boundary time, s, over the steps: both map a step name to its
+    ``(t_start, t_end)`` (a step missing from ``detected`` gives ``inf``)."""
+    worst = 0.0
+    for step, (ta, tb) in truth.items():
+        if step not in detected:
+            return math.inf
+        da, db = detected[step]
+        worst = max(worst, abs(float(da) - float(ta)), abs(float(db) - float(tb)))
+    return worst
+
+
+def reproduction_metrics(config, demos, splits, rep: Recording, ctl, static_load=None) -> dict:
     """Reached displacements, target errors, force and velocity MAE (docs/equations.md).
 
     ``config``: anything with ``targets`` (lift dz, carry dx, carry dy, lower |dz|), m;
@@ -117,6 +197,11 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
     the measured carry velocity against the mean demonstrated one on a common progress grid,
     relative to the largest commanded velocity, worst axis. A step that never started or
     never moved gives ``inf`` for its MAE entries.
+
+    ``static_load`` (3,) N (the model's): the demonstrated force is the robot's own estimate,
+    the measured F/T force minus the payload load (what the skill learned from, as the paper's
+    robot measured it) and ``force_mae_truth_rel`` compares with the simulator's ground truth
+    ``demonstrator_fz`` beside it; None: the ground truth only.
     """
     tg = np.asarray(config.targets)
     reached, rel, errors = target_errors(tg, ctl.reached_)
@@ -127,8 +212,19 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
         "step_end": {s: ctl.reached_.get(f"{s}_end", "not reached") for s in STEPS},
         "fault": ctl.fault,
     }  # fmt: skip
+    out["reached_by_skill"] = reached_by_skill(out["step_end"])
     # force: reproduced f_est vs the mean demonstrated force at the same displacement (the
     # headline, eq 25 is a function of position); on normalised step time as well
+    out.update(_force_mae(tg, demos, splits, rep, static_load))
+    if static_load is not None and all("demonstrator_fz" in r for r in demos):
+        truth = _force_mae(tg, demos, splits, rep, None)
+        out.update(force_mae_truth_rel=truth["force_mae_rel"],
+                   force_mae_truth_N=truth["force_mae_N"])  # fmt: skip
+    out.update(_velocity_mae(tg, demos, splits, rep))
+    return out
+
+
+def _force_mae(tg, demos, splits, rep, static_load) -> dict:
     f_pos, f_time, f_rel, f_peak = {}, {}, {}, {}
     for step, code, target in (("lift", 1.0, tg[0]), ("lower", 3.0, tg[3])):
         w = _window(rep, code, "z", target)
@@ -136,7 +232,7 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
             f_pos[step] = f_time[step] = f_rel[step] = math.inf
             continue
         f_rep = np.asarray(rep["ctrl_f_est"][w[0] : w[1]])
-        demo_t = step_forces(demos, splits, step).mean(axis=0)
+        demo_t = step_forces(demos, splits, step, static_load).mean(axis=0)
         f_time[step] = float(np.mean(np.abs(_resample(f_rep) - demo_t)))
         # displacement from the step's start (where the controller's dz is zero), not from
         # the motion onset: f_est is eq 25 at that displacement
@@ -146,7 +242,7 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
         for rec, sp in zip(demos, splits, strict=True):
             a, b = sp.bounds(step)
             zd = np.abs(np.asarray(rec["tool_z"][a:b]) - rec["tool_z"][a])
-            fd = np.asarray(rec["demonstrator_fz"][a:b])
+            fd = demo_force_z(rec, static_load)[a:b]
             order = np.argsort(zd, kind="stable")
             prof.append(np.interp(zr, zd[order], fd[order]))
         demo_z = np.mean(prof, axis=0)
@@ -154,9 +250,13 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
         f_peak[step] = float(np.max(np.abs(demo_t)))
         f_rel[step] = f_pos[step] / f_peak[step]
     worst = max(f_rel, key=lambda k: f_rel[k])
-    out.update(force_mae_N=f_pos[worst], force_mae_rel=f_rel[worst], force_mae_step=worst,
-               force_mae_by_step_N=f_pos, force_mae_time_aligned_N=f_time,
-               max_support_force_N=f_peak)  # fmt: skip
+    return dict(force_mae_N=f_pos[worst], force_mae_rel=f_rel[worst], force_mae_step=worst,
+                force_mae_by_step_N=f_pos, force_mae_time_aligned_N=f_time,
+                max_support_force_N=f_peak)  # fmt: skip
+
+
+def _velocity_mae(tg, demos, splits, rep) -> dict:
+    out: dict = {}
     # velocity: reproduced (measured) carry velocity vs the mean demonstrated, by progress
     goal = tg[1:3]
     w = _window(rep, 2.0, "x", tg[1])
@@ -182,14 +282,17 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl) -> dict:
     return out
 
 
-def split_errors(splits, plans) -> dict:
-    """Largest |detected - ground truth| boundary time per step (s), and overall."""
+def split_errors(splits, truths) -> dict:
+    """Largest |detected - ground truth| boundary time per step (s), and overall
+    (:func:`step_boundary_error_s` per step). Each truth: a mapping step -> (onset, offset) of
+    the tool's motion (a demonstration's ``metadata["step_truth_s"]``, docs/equations.md "Step
+    segmentation (issue 16)"), or a plan (anything with ``step_bounds``: the plan's times)."""
     errs = {s: 0.0 for s in STEPS}
-    for sp, plan in zip(splits, plans, strict=True):
+    for sp, truth in zip(splits, truths, strict=True):
         for s in STEPS:
-            a, b = plan.step_bounds(s)
-            ta, tb = sp.times[s]
-            errs[s] = max(errs[s], abs(ta - a), abs(tb - b))
+            tb = truth[s] if isinstance(truth, Mapping) else truth.step_bounds(s)
+            e = step_boundary_error_s({s: sp.times[s]}, {s: tuple(tb)})
+            errs[s] = max(errs[s], e)
     return {**{f"{s}_s": v for s, v in errs.items()}, "max_s": max(errs.values())}
 
 

@@ -14,11 +14,12 @@ from ...io.recording import Recording
 from ...robot.model import WmmModel
 from ...robot.presets import COMANIP_ARM_Q, q_full
 from ...sim.people.cocarrier import CoCarrier, CoCarrierParams
-from ...sim.people.comanip_plan import ComanipTaskParams, TaskPlan
+from ...sim.people.comanip_plan import ComanipTaskParams, TaskPlan, tool_motion_bounds
 from ...sim.people.demonstrator import Demonstrator, DemonstratorParams
 from ...sim.scene import ObjectConfig, Scene, SceneConfig
 from ...skills.comanip import ComanipController, ComanipModel, ControlParams, ReproductionParams
 from .config import ComanipConfig
+from .metrics import GRAVITY
 
 
 @dataclass
@@ -91,8 +92,23 @@ def demonstrate(config: ComanipConfig, rig: _Rig, model: WmmModel, q0, mass: flo
     demo.reset(seed)
     duration = demo.plan_.duration + config.demo_tail
     rec = sim.run(ctl, duration, q0, seed=seed,
-                  metadata={"source": "sim", "phase": "demonstration", "mass": mass})  # fmt: skip
+                  metadata={"source": "sim", "phase": "demonstration", "mass": mass,
+                            "weight_share": share,
+                            # the payload's static force on the F/T sensor (the robot end's
+                            # weight share): what `learn comanip` compensates
+                            "payload_static_load_N": [0.0, 0.0, -share * mass * GRAVITY]})  # fmt: skip
+    log_step_truth(rec, demo.plan_)
     return rec, demo.plan_
+
+
+def log_step_truth(rec: Recording, plan: TaskPlan) -> Recording:
+    """Store the segmentation's ground truth in ``rec.metadata["step_truth_s"]``: per step
+    ``[onset, offset]`` of the tool's motion (s) from the simulator's true tool velocity and
+    the plan (:func:`~wmm_assist.sim.people.comanip_plan.tool_motion_bounds`); returns ``rec``."""
+    v = rec.stack(["tool_vx", "tool_vy", "tool_vz"])
+    truth = tool_motion_bounds(plan, rec["t"], v)
+    rec.metadata["step_truth_s"] = {s: [float(a), float(b)] for s, (a, b) in truth.items()}
+    return rec
 
 
 def reproduce(config: ComanipConfig, rig: _Rig, model: WmmModel, q0, skill: ComanipModel,

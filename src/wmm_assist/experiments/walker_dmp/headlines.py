@@ -14,11 +14,26 @@ HEADLINES: list[Headline] = [
     # the paper's figures are the floor (issue #7 goals)
     Headline("force_reduction", "traction force reduction", 0.575, "1", ">= 0.575",
              lambda v: v >= 0.575),
-    Headline("power_peak_reduction", "peak power reduction", 0.54, "1", ">= 0.54",
-             lambda v: v >= 0.54),
-    Headline("work_reduction", "work reduction", 0.65, "1", ">= 0.65", lambda v: v >= 0.65),
+    Headline("power_peak_reduction", "peak power reduction (peak |f_x v_x|)", 0.54, "1",
+             ">= 0.54", lambda v: v >= 0.54),
+    Headline("work_reduction", "work reduction (the user's positive work)", 0.65, "1",
+             ">= 0.65", lambda v: v >= 0.65),
+    Headline("pull_work_fraction", "walker's work on the user / VAC's positive work", 0.0, "1",
+             "<= 0.05", lambda v: v <= 0.05),
+    Headline("pull_min_N", "most negative handle force (the walker pulling)", None, "N",
+             ">= -10", lambda v: v >= -10.0),
+    Headline("loop_phase_margin_deg", "coupled loop phase margin (this user)", None, "deg",
+             ">= 45", lambda v: v >= 45.0),
+    Headline("speed_tracking_error", "walker vs the user's new intended speed after a +-30 % "
+             "change (from the 4th gait)", None, "1", "<= 0.10", lambda v: v <= 0.10),
     Headline("distance_ratio", "distance DMP / VAC (equal distance)", 1.0, "1",
              "within 5 % of 1", lambda v: abs(v - 1.0) <= 0.05),
+    Headline("force_reduction_equal_time", "traction force reduction at equal time", 0.575,
+             "1", "info"),
+    Headline("power_peak_reduction_paper", "peak power reduction, paper's reading (peak of "
+             "signed f_x v_x)", 0.54, "1", "info"),
+    Headline("work_reduction_paper", "work reduction, paper's reading (signed work)", 0.65,
+             "1", "info"),
     Headline("gait_period_s", "learned gait period T_demo", 2.25, "s", "within 3 % of 2.25",
              lambda v: abs(v / 2.25 - 1.0) <= 0.03),
     Headline("gait_speed_mps", "learned gait speed m_dot_ave", 0.1741, "m/s",
@@ -30,46 +45,60 @@ HEADLINES: list[Headline] = [
              "reduction", 0.54, "1", ">= 0.54 (paper)", lambda v: v >= 0.54, variant=True),
     Headline("work_reduction_no_sync", "paper-literal (no phase sync): work reduction", 0.65,
              "1", ">= 0.65 (paper)", lambda v: v >= 0.65, variant=True),
+    Headline("pull_min_N_no_sync", "paper-literal (no phase sync): most negative handle force",
+             None, "N", ">= -10", lambda v: v >= -10.0, variant=True),
+    Headline("loop_paper_phase_margin_deg", "paper-literal eq 17 loop: phase margin", None,
+             "deg", ">= 45", lambda v: v >= 45.0, variant=True),
 ]  # fmt: skip
 
 
 def loop_notes(m: dict[str, float]) -> list[str]:
+    def row(prefix: str) -> str:
+        return (
+            f"phase margin {m[prefix + 'phase_margin_deg']:.1f} deg at "
+            f"{m[prefix + 'crossover_radps']:.2f} rad/s, gain margin "
+            f"{m[prefix + 'gain_margin_db']:.1f} dB, dominant closed-loop pole "
+            f"{m[prefix + 'pole_real']:+.3f} +- {m[prefix + 'pole_imag']:.3f}j"
+        )
+
     notes = [
-        "loop analysis (linearised, zero-force VAC gain 1/Upsilon_0): L(s) = ((k + c s)/Upsilon_0)"
-        " omega^2 / (s (tau_a s + 1) (s^2 + 2 omega s + omega^2)) with k/Upsilon_0 = "
-        f"{m['loop_user_vac_gain_per_s']:.2f} /s, tau_a = {m['loop_vac_lag_s']:.2f} s, omega = "
-        f"{m['loop_dmp_omega_radps']:.2f} rad/s: crossover {m['loop_crossover_radps']:.2f} "
-        f"rad/s, phase margin {m['loop_phase_margin_deg']:.1f} deg, gain margin "
-        f"{m['loop_gain_margin_db']:.2f} dB; dominant closed-loop pole "
-        f"{m['loop_pole_real']:+.3f} +- {m['loop_pole_imag']:.3f}j (period "
-        f"{m['loop_period_s']:.2f} s, damping ratio {m['loop_damping_ratio']:.3f}). Measured in "
-        "the DMP run: gait-averaged force oscillation "
+        "coupled loop (skills/walker/stability.py: the user's arm and body, the walker's "
+        "admittance and DMP paths, the sensor delay, the 100 Hz holds and the base servo; "
+        f"docs/equations.md, 'Walker loop stability (issue 15)'): deployed walker "
+        f"{row('loop_')}; paper's eq 17 {row('loop_paper_')}; VAC alone {row('loop_vac_')}. "
+        "Measured in the DMP run: gait-averaged force oscillation "
         + (
             f"first cycle {m['dmp_force_osc_period_s']:.2f} s, "
             if math.isfinite(m["dmp_force_osc_period_s"])
             else "(no full slow cycle in the run), "
         )
-        + f"amplitude {m['dmp_force_osc_amplitude_N']:.1f} N. The slow mode is close to marginal,"
-        " so whatever excites it (a start-up far from steady walking, a change of pace) decays"
-        " only slowly; user model and Table 1 gains are fixed, not tuned",
+        + f"amplitude {m['dmp_force_osc_amplitude_N']:.1f} N",
     ]
     if "dmp_alt_force_mean_N" in m:
         notes.append(
             "opt-in reading xf_path='velocity' (Fig 8: the walker follows two trajectories, "
             "generated by m_dot_ave and xdot_f; the DMP spring tracks only int m_dot_ave, xdot_f "
-            "is added to the command): loop phase margin "
-            f"{m['loop_alt_phase_margin_deg']:.1f} deg; |f_x| {m['dmp_alt_force_mean_N']:.2f} N "
+            "is added to the command): its loop is the VAC's; "
+            f"|f_x| {m['dmp_alt_force_mean_N']:.2f} N "
             f"(reduction {m['dmp_alt_force_reduction']:.3f}), peak power reduction "
             f"{m['dmp_alt_power_peak_reduction']:.3f}, work reduction "
-            f"{m['dmp_alt_work_reduction']:.3f} (informational; headline numbers are eq 17's)"
+            f"{m['dmp_alt_work_reduction']:.3f} (informational)"
         )
     if "force_reduction_no_sync" in m:
         notes.append(
-            "paper-literal gait clock (no phase synchronisation, informational *_no_sync): "
+            "paper-literal Algorithm 2 (eq 17, no phase synchronisation, *_no_sync): "
             f"|f_x| {m['dmp_force_mean_N_no_sync']:.2f} N (reduction "
             f"{m['force_reduction_no_sync']:.3f}), peak power {m['dmp_power_peak_W_no_sync']:.2f}"
             f" W (reduction {m['power_peak_reduction_no_sync']:.3f}), work "
-            f"{m['dmp_work_J_no_sync']:.1f} J (reduction {m['work_reduction_no_sync']:.3f})"
+            f"{m['dmp_work_J_no_sync']:.1f} J (reduction {m['work_reduction_no_sync']:.3f}), "
+            f"pull down to {m['pull_min_N_no_sync']:.1f} N"
+        )
+    if "force_reduction_attractor" in m:
+        notes.append(
+            "eq 17 with the phase synchronisation (the previous default, *_attractor): "
+            f"reductions force {m['force_reduction_attractor']:.3f}, peak power "
+            f"{m['power_peak_reduction_attractor']:.3f}, work {m['work_reduction_attractor']:.3f}"
+            f", pull down to {m['pull_min_N_attractor']:.1f} N (informational)"
         )
     if "dmp_power_peak_after_start_W" in m:
         txt = (

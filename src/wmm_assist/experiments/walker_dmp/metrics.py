@@ -1,13 +1,20 @@
 """Metrics of Figs 7, 8, 10 (pure): effort of the personalisation runs, the learned gait, the
 linearised loop and the slow force oscillation. No simulation, no file IO.
 
-Effort (:func:`~..walker_metrics.effort`): traction force ``f_x`` (F/T sensor, base frame),
-power ``p = f_x v_x``, work ``int p dt``; reductions are ``1 - DMP / VAC``.
+Effort (issue 15, honest; :func:`~wmm_assist.study.metrics_walker.effort_terms`, the one
+definition the study uses too): traction force ``f_x`` (F/T sensor, base frame), power
+``p = f_x v_x``; ``force_reduction`` from mean |f_x|, ``power_peak_reduction`` from the peak of
+|p| (power spent being pulled counts), ``work_reduction`` from the user's positive work,
+``pull_work_fraction`` (the walker's work on the user over the VAC's positive work),
+``pull_min_N``; reductions are ``1 - DMP / VAC``; the paper's readings (peak of signed p, signed
+work) stay as ``*_paper``. The runs end at equal distance; ``*_equal_time`` compares them over
+the same time span (the shorter run's).
 
-Loop analysis (:func:`loop_analysis`): the linearised loop user force -> VAC ``xdot_f`` ->
-attractor ``g`` (eq 17, an integrator) -> DMP spring -> walker -> user's arm spring-damper,
-``L(s) = ((k + c s) / Upsilon_0) / (s (tau_a s + 1)) * omega^2 / (s^2 + 2 zeta omega s + omega^2)``,
-its margins and dominant closed-loop pole.
+Loop analysis (:func:`loop_analysis`): the coupled loop of
+:mod:`wmm_assist.skills.walker.stability` (arm, body, delays, holds, the base) for the walker's
+structure (``loop_*``: the deployed one, ``"follow"`` by default), for the paper's eq 17 path
+(``loop_paper_*``, the old ``L(s) = ((k + c s) / Upsilon_0) / (s (tau_a s + 1)) omega^2 /
+(s^2 + 2 omega s + omega^2)`` with the delays) and for the VAC alone (``loop_vac_*``).
 """
 
 from __future__ import annotations
@@ -19,6 +26,8 @@ import numpy as np
 from scipy import signal
 
 from ...core.errors import ParameterError
+from ...skills.walker import stability as stab
+from ...study.metrics_walker import assistance, effort_terms, speed_tracking_error
 from ..walker_metrics import arm_rates_max, effort, reduction, stats
 from .config import DmpConfig
 
@@ -69,33 +78,64 @@ def loop_margins(num, den) -> dict[str, float]:
     return out
 
 
-def loop_analysis(config: DmpConfig, model) -> dict[str, float]:
-    """Linearised personalisation loop (module docstring) for the two readings of ``xdot_f``.
+def human_of(user) -> stab.HumanLoopParams:
+    """The loop model's user: a walking person (body, propulsion, reaction) as it is, or the
+    paper's velocity-source user (no body fields: the arm against an immovable body)."""
+    if hasattr(user, "body_mass"):
+        return stab.HumanLoopParams.from_person(user)
+    return stab.HumanLoopParams(
+        arm_stiffness=float(user.arm_stiffness), arm_damping=float(user.arm_damping),
+        body_mass=1e6, propulsion_time=0.5, integral_time=0.0,
+    )  # fmt: skip
 
-    Small-signal VAC gain at zero force: ``1 / Upsilon_0`` with lag ``tau_a = Lambda_0 /
-    Upsilon_0``; user arm ``k + c s``; DMP ``g -> m``: ``omega^2 / (s^2 + (alpha_n / tau) s +
-    omega^2)``, ``omega^2 = alpha_n beta_n / tau^2``. ``"attractor"`` (eq 17) adds the
-    integrator of ``g``; ``"velocity"`` adds ``xdot_f`` to the command (no DMP filter).
-    Keys ``loop_*`` (eq 17) and ``loop_alt_*`` (velocity reading), see :func:`loop_margins`.
-    """
-    k, c = config.user.arm_stiffness, config.user.arm_damping
+
+def walker_loop(config, model, structure: str) -> stab.WalkerLoopParams:
+    """The walker side of the loop for ``structure`` (``"follow"``, ``"attractor"``, ``"vac"``)
+    from the experiment's VAC, DMP and follower settings."""
     ax = config.vac.x
-    ups, tau_a = ax.damping0, ax.inertia0 / ax.damping0
     dp = model.params
-    w2 = dp.alpha_n * dp.beta_n / dp.tau**2
-    dmp_den = [1.0, dp.alpha_n / dp.tau, w2]
-    user_vac = np.array([c, k]) / ups
-    vac_den = np.polymul([1.0, 0.0], [tau_a, 1.0])  # s (tau_a s + 1)
+    if structure == "follow":
+        options = getattr(config, "options", None)
+        fp = options.follower if options is not None else None
+        if fp is None:
+            from ...learning.dmp.follower import FollowerParams
+
+            fp = FollowerParams()
+        return stab.WalkerLoopParams(
+            "follow", fp.inertia, fp.damping, fp.adapt_gain * fp.yield_factor, fp.ripple_max
+        )
+    return stab.WalkerLoopParams(
+        structure, ax.inertia0, ax.damping0, alpha_n=dp.alpha_n, beta_n=dp.beta_n, tau=dp.tau
+    )
+
+
+def loop_analysis(config: DmpConfig, model) -> dict[str, float]:
+    """Margins of the coupled loop (module docstring) with the configured user: ``loop_*`` for
+    the deployed structure (``config.options.xf_path``; ``"velocity"`` is analysed as the VAC
+    alone, its DMP being open loop), ``loop_paper_*`` for eq 17, ``loop_vac_*`` for the VAC.
+    The adaptation gain is taken at its fastest (the yield rate) and the ripple at its bound.
+    ``config``: anything with ``user`` and ``vac`` (and optionally ``options``)."""
+    human = human_of(config.user)
+    options = getattr(config, "options", None)
+    path = options.xf_path if options is not None else "follow"
+    deployed = {"follow": "follow", "attractor": "attractor", "velocity": "vac"}[path]
+    ax = config.vac.x
     m: dict[str, float] = {
-        "loop_user_vac_gain_per_s": k / ups,
-        "loop_vac_lag_s": tau_a,
-        "loop_dmp_omega_radps": math.sqrt(w2),
+        "loop_user_vac_gain_per_s": human.arm_stiffness / ax.damping0,
+        "loop_vac_lag_s": ax.inertia0 / ax.damping0,
+        "loop_dmp_omega_radps": math.sqrt(model.params.alpha_n * model.params.beta_n)
+        / model.params.tau,
     }
-    eq17 = loop_margins(np.polymul(user_vac, [w2]), np.polymul(vac_den, dmp_den))
-    alt = loop_margins(user_vac, vac_den)
-    for prefix, res in (("loop_", eq17), ("loop_alt_", alt)):
+    for prefix, structure in (("loop_", deployed), ("loop_paper_", "attractor"),
+                              ("loop_vac_", "vac")):  # fmt: skip
+        res = stab.loop_margins_at(human, walker_loop(config, model, structure))
         for key, val in res.items():
-            m[prefix + key] = val
+            m[prefix + key] = float(val)
+        m[prefix + "period_s"] = (
+            2.0 * math.pi / res["pole_imag"] if res["pole_imag"] > 1e-12 else math.inf
+        )
+        mag = math.hypot(res["pole_real"], res["pole_imag"])
+        m[prefix + "damping_ratio"] = -res["pole_real"] / mag if mag > 0 else math.nan
     return m
 
 
@@ -133,8 +173,29 @@ def force_oscillation(rec, period: float) -> dict[str, float]:
     return {"osc_period_s": per, "osc_amplitude_N": float(0.5 * (x.max() - x.min()))}
 
 
+def honest_effort(vac, dmp, t_to: float = math.inf, suffix: str = "") -> dict[str, float]:
+    """Issue 15's effort metrics of the ``dmp`` run against the ``vac`` run over
+    ``[0, t_to]`` (:func:`~wmm_assist.study.metrics_walker.assistance`), keys + ``suffix``."""
+    tv = effort_terms(vac["t"], vac["ctrl_fx_base"], vac["base_vx"], t_to=t_to)
+    td = effort_terms(dmp["t"], dmp["ctrl_fx_base"], dmp["base_vx"], t_to=t_to)
+    m = assistance(tv, td)
+    m["vac_power_peak_abs_W"] = tv["power_peak_abs"]
+    m["dmp_power_peak_abs_W"] = td["power_peak_abs"]
+    m["vac_work_pull_J"] = tv["work_pull"]
+    m["dmp_work_pull_J"] = td["work_pull"]
+    return {k + suffix: float(v) for k, v in m.items()}
+
+
+def _until(rec, t_to: float):
+    t = np.asarray(rec["t"], dtype=float)
+    x = np.asarray(rec["base_x"], dtype=float)
+    return float(np.interp(min(t_to, t[-1]), t, x) - x[0])
+
+
 def effort_metrics(vac, dmp) -> dict[str, float]:
-    """Fig 10 metrics of the two runs (keys of :data:`HEADLINES` plus details)."""
+    """Fig 10 metrics of the two runs (keys of :data:`HEADLINES` plus details): the honest
+    effort (module docstring) at equal distance (the runs as they are) and at equal time
+    (``*_equal_time``), the paper's readings as ``*_paper``, distances and durations."""
     e = {"vac": effort(vac), "dmp": effort(dmp)}
     m: dict[str, float] = {}
     for name in ("vac", "dmp"):
@@ -149,14 +210,22 @@ def effort_metrics(vac, dmp) -> dict[str, float]:
         m[f"{name}_distance_m"] = x["distance"]
         m[f"{name}_duration_s"] = x["duration"]
         m[f"{name}_speed_mps"] = x["speed_mean"]
-    m["force_reduction"] = reduction(m["vac_force_mean_N"], m["dmp_force_mean_N"])
+    m.update(honest_effort(vac, dmp))
     m["force_signed_reduction"] = reduction(
         m["vac_force_signed_mean_N"], m["dmp_force_signed_mean_N"]
     )
-    m["power_peak_reduction"] = reduction(m["vac_power_peak_W"], m["dmp_power_peak_W"])
-    m["work_reduction"] = reduction(m["vac_work_J"], m["dmp_work_J"])
-    m["work_positive_reduction"] = reduction(m["vac_work_positive_J"], m["dmp_work_positive_J"])
+    m["power_peak_reduction_paper"] = reduction(m["vac_power_peak_W"], m["dmp_power_peak_W"])
+    m["work_reduction_paper"] = reduction(m["vac_work_J"], m["dmp_work_J"])
+    m["work_positive_reduction"] = m["work_reduction"]
     m["distance_ratio"] = m["dmp_distance_m"] / m["vac_distance_m"]
+    m["duration_ratio"] = m["dmp_duration_s"] / m["vac_duration_s"]
+    t_eq = min(float(vac["t"][-1]), float(dmp["t"][-1]))
+    m["equal_time_s"] = t_eq
+    eq = honest_effort(vac, dmp, t_eq, "_equal_time")
+    m.update({k: v for k, v in eq.items() if not k.startswith(("vac_", "dmp_"))})
+    m["vac_distance_equal_time_m"] = _until(vac, t_eq)
+    m["dmp_distance_equal_time_m"] = _until(dmp, t_eq)
+    m["distance_ratio_equal_time"] = m["dmp_distance_equal_time_m"] / m["vac_distance_equal_time_m"]
     m["arm_rate_max_radps"] = max(arm_rates_max(vac), arm_rates_max(dmp))
     return m
 
@@ -176,26 +245,40 @@ def alt_metrics(vac, alt) -> dict[str, float]:
         "dmp_alt_speed_mps": e["speed_mean"],
     }
     m["dmp_alt_force_reduction"] = reduction(ev["force_mean"], e["force_mean"])
-    m["dmp_alt_power_peak_reduction"] = reduction(ev["power_peak"], e["power_peak"])
-    m["dmp_alt_work_reduction"] = reduction(ev["work"], e["work"])
+    m["dmp_alt_power_peak_reduction_paper"] = reduction(ev["power_peak"], e["power_peak"])
+    m["dmp_alt_work_reduction_paper"] = reduction(ev["work"], e["work"])
+    h = honest_effort(vac, alt)
+    for key in ("power_peak_reduction", "work_reduction", "pull_work_fraction", "pull_min_N"):
+        m[f"dmp_alt_{key}"] = h[key]
     m["dmp_alt_arm_rate_max_radps"] = arm_rates_max(alt)
     return m
 
 
-def no_sync_metrics(vac, rec) -> dict[str, float]:
-    """``*_no_sync``: the DMP with the paper-literal gait clock against the same VAC run."""
+def variant_metrics(vac, rec, suffix: str) -> dict[str, float]:
+    """A variant DMP run against the same VAC run: its honest effort metrics (keys +
+    ``suffix``), the paper's readings (``*_paper`` + suffix), its force, power, work and
+    distance."""
     e, ev = effort(rec), effort(vac)
     m = {
-        "dmp_force_mean_N_no_sync": e["force_mean"],
-        "dmp_power_peak_W_no_sync": e["power_peak"],
-        "dmp_work_J_no_sync": e["work"],
-        "dmp_distance_m_no_sync": e["distance"],
-        "force_reduction_no_sync": reduction(ev["force_mean"], e["force_mean"]),
-        "power_peak_reduction_no_sync": reduction(ev["power_peak"], e["power_peak"]),
-        "work_reduction_no_sync": reduction(ev["work"], e["work"]),
-        "distance_ratio_no_sync": e["distance"] / ev["distance"],
+        f"dmp_force_mean_N{suffix}": e["force_mean"],
+        f"dmp_power_peak_W{suffix}": e["power_peak"],
+        f"dmp_work_J{suffix}": e["work"],
+        f"dmp_distance_m{suffix}": e["distance"],
+        f"distance_ratio{suffix}": e["distance"] / ev["distance"],
+        f"power_peak_reduction_paper{suffix}": reduction(ev["power_peak"], e["power_peak"]),
+        f"work_reduction_paper{suffix}": reduction(ev["work"], e["work"]),
     }
+    h = honest_effort(vac, rec)
+    for key in ("force_reduction", "power_peak_reduction", "work_reduction",
+                "pull_work_fraction", "pull_min_N", "dmp_power_peak_abs_W"):  # fmt: skip
+        m[key + suffix] = h[key]
     return m
+
+
+def no_sync_metrics(vac, rec) -> dict[str, float]:
+    """``*_no_sync``: the paper-literal DMP (eq 17 attractor path, no phase synchronisation)
+    against the same VAC run."""
+    return variant_metrics(vac, rec, "_no_sync")
 
 
 def after_start_metrics(recs, t_from: float) -> dict[str, float]:
@@ -224,6 +307,8 @@ def loop_metrics(config: DmpConfig, model, recs: Mapping) -> dict[str, float]:
     m["dmp_force_osc_amplitude_N"] = osc["osc_amplitude_N"]
     if "dmp_no_sync" in recs:
         m.update(no_sync_metrics(recs["vac"], recs["dmp_no_sync"]))
+    if "dmp_attractor" in recs:
+        m.update(variant_metrics(recs["vac"], recs["dmp_attractor"], "_attractor"))
     if "dmp_alt" in recs:
         m.update(alt_metrics(recs["vac"], recs["dmp_alt"]))
         osc = force_oscillation(recs["dmp_alt"], model.t_demo)
@@ -274,3 +359,26 @@ def force_swing(m: Mapping[str, float]) -> dict[str, float | bool]:
     slow = m.get("dmp_force_osc_amplitude_N", math.nan)
     return {"swing_N": swing, "slow_N": slow,
             "gait_locked": bool(math.isfinite(slow) and slow < 0.25 * swing)}  # fmt: skip
+
+
+def tracking_metrics(recs: Mapping, t_change: float, period: float) -> dict[str, float]:
+    """The follow test (issue 15): per speed-change run (``recs`` keyed by the pace factor,
+    e.g. ``{1.3: rec, 0.7: rec}``) the walker's gait-mean speed against the user's new
+    intended speed (its mean from the 4th gait after ``t_change``), from the 4th gait:
+    ``speed_tracking_error_up`` / ``_down``, their max ``speed_tracking_error``, and the most
+    negative handle force after ``t_change`` (``speed_change_pull_min_N``)."""
+    m: dict[str, float] = {}
+    worst, pull = -math.inf, math.inf
+    for factor, rec in recs.items():
+        t = np.asarray(rec["t"], dtype=float)
+        after = t >= t_change + 3.0 * period
+        target = float(np.mean(np.asarray(rec["user_v_intended"], dtype=float)[after]))
+        err = speed_tracking_error(t, rec["base_x"], t_change, target, period, from_gait=4)
+        m["speed_tracking_error_" + ("up" if factor > 1.0 else "down")] = err
+        worst = max(worst, err)
+        f = np.asarray(rec["ctrl_fx_base"], dtype=float)
+        ok = (t >= t_change) & np.isfinite(f)
+        pull = min(pull, float(np.min(f[ok])) if ok.any() else math.nan)
+    m["speed_tracking_error"] = worst
+    m["speed_change_pull_min_N"] = pull
+    return m

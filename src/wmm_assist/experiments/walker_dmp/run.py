@@ -4,11 +4,12 @@ Learning phase: the walker under the learning-phase admittance (Lambda_x = 40 N 
 Upsilon_x = 80 N s/m), three demonstrations (same user, seeds differ: lean phase and sensor
 noise), automatic gait segmentation and the DMP fit -> :class:`GaitModel`.
 
-Personalisation: the proposed VAC alone against the cooperative DMP (on top of the same VAC),
-each run until the base has travelled ``distance`` (3.2 m); the user's effort and the loop
-analysis are in :mod:`.metrics`. With ``compare_velocity_path`` the opt-in
-``xf_path="velocity"`` reading is run too (``dmp_alt_*`` metrics, informational; the headline
-numbers stay the paper's eq 17).
+Personalisation: the proposed VAC alone against the cooperative DMP walker, each run until the
+base has travelled ``distance`` (3.2 m); the user's effort and the loop analysis are in
+:mod:`.metrics`. The headline DMP walker is the configured one (default ``xf_path="follow"``,
+issue 15: the user leads); beside it the paper-literal Algorithm 2 (eq 17, no phase
+synchronisation: ``*_no_sync``), eq 17 with the synchronisation (``*_attractor``) and, with
+``compare_velocity_path``, the opt-in ``xf_path="velocity"`` reading (``dmp_alt_*``).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from .metrics import (
     loop_metrics,
     no_sync_metrics,
     sweep_summary,
+    tracking_metrics,
 )
 
 
@@ -62,8 +64,12 @@ def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=No
     ``compare_velocity_path``, the opt-in ``"velocity"`` reading as ``"dmp_alt"``); returns
     the recordings by name."""
     runs = [("vac", "vac", config.options), ("dmp", "dmp", config.options)]
+    paper = replace(config.options, xf_path="attractor")
     if config.compare_no_sync and config.dmp.phase_sync.enabled:
-        runs.append(("dmp_no_sync", "dmp", config.options))
+        # the paper-literal Algorithm 2: eq 17's attractor path, the gait clock not synchronised
+        runs.append(("dmp_no_sync", "dmp", paper))
+    if config.compare_no_sync and config.options.xf_path != "attractor":
+        runs.append(("dmp_attractor", "dmp", paper))  # eq 17 with the phase synchronisation
     if config.compare_velocity_path:
         runs.append(("dmp_alt", "dmp", replace(config.options, xf_path="velocity")))
     recs = {}
@@ -83,6 +89,25 @@ def personalise(config: DmpConfig, model: GaitModel, lab: WalkerLab, progress=No
             distance=config.distance, progress=sub_progress(progress, a, b, f"{name} run"),
             metadata={"experiment": "walker-dmp", "phase": "personalisation", "mode": name,
                       "xf_path": options.xf_path},
+        )  # fmt: skip
+    return recs
+
+
+def speed_changes(config: DmpConfig, model: GaitModel, lab: WalkerLab) -> dict:
+    """The DMP walker while the user's pace changes by ``+-speed_change`` (issue 15's follow
+    test); recordings keyed by the pace factor (empty when ``speed_change`` is 0)."""
+    if config.speed_change <= 0.0:
+        return {}
+    recs = {}
+    for factor in (1.0 + config.speed_change, 1.0 - config.speed_change):
+        ctrl = lab.controller(
+            "dmp", vac_params=config.vac, model=model, dmp_params=config.dmp,
+            dmp_options=config.options,
+        )  # fmt: skip
+        recs[factor] = lab.run(
+            ctrl, config.user, [(config.change_time, "pace", {"factor": factor})],
+            duration=config.change_time + config.change_gaits * model.t_demo, seed=config.seed,
+            metadata={"experiment": "walker-dmp", "phase": "speed change", "factor": factor},
         )  # fmt: skip
     return recs
 
@@ -140,6 +165,9 @@ def run(
     metrics = effort_metrics(recs["vac"], recs["dmp"])
     metrics.update(loop_metrics(config, model, recs))
     metrics.update(gait_metrics(model, config.user))
+    changes = speed_changes(config, model, lab)
+    if changes:
+        metrics.update(tracking_metrics(changes, config.change_time, model.t_demo))
     metrics["arm_rate_max_radps"] = max(
         metrics["arm_rate_max_radps"], *(arm_rates_max(d) for d in demos)
     )
@@ -157,6 +185,7 @@ def run(
     notes.append(f"wall time {time.perf_counter() - wall:.1f} s")
     series = {f"demo_{i + 1}": d for i, d in enumerate(demos)}
     series.update({f"personalise_{k}": r for k, r in recs.items()})
+    series.update({f"speed_change_{f:.2f}": r for f, r in changes.items()})
     result = ExperimentResult(
         name="walker-dmp", metrics=metrics, series=series, figures=figures, notes=notes,
         config={**to_mapping(config), "quick": quick},

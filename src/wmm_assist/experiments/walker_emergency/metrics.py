@@ -5,7 +5,9 @@ Measured from the F/T sensor and the base:
 - ``reaction_time_s``: from the first sample with ``f_z < -f_z_lim`` (base frame, sensor) to the
   first tick with base speed < 0.01 m/s (:data:`~..walker_metrics.STILL_SPEED`);
 - ``distance_after_trigger_m``: distance travelled over that interval;
-- ``drift_after_release_m``: distance travelled after the user lets go (either way).
+- ``drift_after_release_m``: distance travelled after the user lets go (either way);
+- the latched stop and the soft resume (:func:`resume_metrics`): ``stop_latched``,
+  ``reset_time_s``, ``resume_speed_overshoot_rel``, ``resume_min_force_N``.
 """
 
 from __future__ import annotations
@@ -132,4 +134,79 @@ def drift_sweep_summary(drifts: Mapping[str, Sequence[float]]) -> dict[str, floa
         out[f"{key}_min_m"] = float(a.min())
         out[f"{key}_mean_m"] = float(a.mean())
         out[f"{key}_max_m"] = float(a.max())
+    return out
+
+
+#: ``ctrl_safety_state`` codes (:class:`wmm_assist.safety.stop.StopState`).
+_BRAKING, _LATCHED, _RESUMING = 1.0, 2.0, 3.0
+
+
+def resume_metrics(rec, config) -> dict[str, float]:
+    """The latched stop and the resume after the reset, from one run (pure).
+
+    ``config``: anything with ``stumble_time``, ``stumble_duration`` and ``release_time`` (s).
+    Columns: ``t``, ``base_vx``, ``base_vy``, ``ctrl_fx_base``, ``ctrl_cmd_vx``,
+    ``ctrl_cmd_vy``, ``ctrl_cmd_wz``, ``ctrl_safety_state``.
+
+    - ``trip_time_s``: the first tick at or after ``stumble_time - 0.5`` s with the safety layer
+      stopped (braking or latched);
+    - ``reset_time_s``: the first tick after the trip in the soft start (the reset);
+    - ``stop_latched``: 1.0 if the layer stayed stopped from the trip to the reset (or the end),
+      the command was exactly zero from 0.1 s after the trip until then, and the stop outlasted
+      the stumble by at least 0.5 s (it did not release itself once the load looked normal);
+      else 0.0;
+    - ``resume_speed_overshoot_rel``: ``max(0, v_max_after - v_peak_before) / v_walk`` with
+      ``v_walk`` and ``v_peak_before`` the mean and the peak base speed over the 3 s of normal
+      walking before the stumble (the gait's own speed swing is not overshoot) and
+      ``v_max_after`` the peak base speed from the reset to ``release_time``;
+    - ``resume_min_force_N``: the most negative ``f_x`` (the walker pulling the user) from the
+      reset to ``release_time``.
+
+    NaN where an instant does not exist (no trip: everything NaN; no reset: the resume metrics).
+
+    Raises
+    ------
+    RecordingError
+        No rows or a missing column.
+    """
+    need = ("t", "base_vx", "base_vy", "ctrl_fx_base", "ctrl_cmd_vx", "ctrl_cmd_vy",
+            "ctrl_cmd_wz", "ctrl_safety_state")  # fmt: skip
+    for name in need:
+        if name not in rec:
+            raise RecordingError(f"resume_metrics: the recording has no column {name!r}")
+    t = np.asarray(rec["t"], dtype=float)
+    if t.size == 0:
+        raise RecordingError("resume_metrics: the recording has no rows")
+    state = np.nan_to_num(np.asarray(rec["ctrl_safety_state"], dtype=float), nan=-1.0)
+    speed = np.hypot(rec["base_vx"], rec["base_vy"])
+    fx = np.asarray(rec["ctrl_fx_base"], dtype=float)
+    cmd = np.abs(np.column_stack([rec["ctrl_cmd_vx"], rec["ctrl_cmd_vy"], rec["ctrl_cmd_wz"]]))
+    stopped = (state == _BRAKING) | (state == _LATCHED)
+    nan = math.nan
+    out = {"trip_time_s": nan, "reset_time_s": nan, "stop_latched": nan,
+           "resume_speed_overshoot_rel": nan, "resume_min_force_N": nan}  # fmt: skip
+    t_trip = first_time(t, stopped, config.stumble_time - 0.5)
+    if not math.isfinite(t_trip):
+        return out
+    out["trip_time_s"] = t_trip
+    i = int(np.searchsorted(t, t_trip))
+    t_reset = first_time(t, state == _RESUMING, t_trip)
+    out["reset_time_s"] = t_reset
+    j = int(np.searchsorted(t, t_reset)) if math.isfinite(t_reset) else t.size
+    held = bool(np.all(stopped[i:j]))
+    zero = bool(np.all(cmd[i:j][t[i:j] >= t_trip + 0.1 - 1e-9] == 0.0))
+    t_end = t[j] if j < t.size else t[-1]
+    lasted = t_end >= config.stumble_time + config.stumble_duration + 0.5
+    out["stop_latched"] = 1.0 if (held and zero and lasted) else 0.0
+    if j >= t.size:
+        return out
+    before = (t >= config.stumble_time - 3.0) & (t < config.stumble_time)
+    after = (t >= t_reset) & (t < config.release_time)
+    if not before.any() or not after.any():
+        return out
+    v_walk = float(np.mean(speed[before]))
+    v_peak = float(np.max(speed[before]))
+    if v_walk > 0.0:
+        out["resume_speed_overshoot_rel"] = max(0.0, float(np.max(speed[after])) - v_peak) / v_walk
+    out["resume_min_force_N"] = float(np.nanmin(fx[after]))
     return out

@@ -1,13 +1,17 @@
 """Fig 11: emergency handling of the cooperative DMP (Algorithm 2, Steps 7-10), Sec. 7.2.
 
 Personalisation phase with a gait learned as in :mod:`..walker_dmp`. The user stumbles at
-``stumble_time`` (presses down with ``stumble_force``, about 52 N), recovers (``go``) and later
-lets go of the handles (``release``); the metrics are in :mod:`.metrics`.
+``stumble_time`` (presses down with ``stumble_force``, about 52 N) and stops; the safety layer's
+emergency stop latches. At ``regrip_time`` the user re-grips the handles and holds still (the
+reset gesture, docs/safety.md), walks on (``go``) and later lets go of the handles
+(``release``); the metrics are in :mod:`.metrics` (reaction, latch, soft resume, drift).
 
-The scenario runs with the default controller (cooperative DMP + emergency brake + re-anchoring
-on contact loss, the headline numbers) and, for information, twice more: with the brake off (the
-paper's barrier alone, ``reaction_time_barrier_only_s``, ``distance_after_trigger_barrier_only_m``)
-and with Algorithm 2's literal release (g frozen, ``drift_after_release_paper_m``).
+The scenario runs with the default controller (cooperative DMP + every safety monitor, with the
+fall thresholds learned from the user's learning walks: the headline numbers) and, for
+information, twice more as the paper printed Algorithm 2 (the safety layer's fall patterns off,
+so that the DMP's own emergency rule acts): with the brake off (the barrier alone,
+``reaction_time_barrier_only_s``, ``distance_after_trigger_barrier_only_m``) and with the
+literal release (g frozen, ``drift_after_release_paper_m``).
 """
 
 from __future__ import annotations
@@ -20,12 +24,24 @@ from pathlib import Path
 from ...backends.sim.robot import SimRobot
 from ...io.config import to_mapping
 from ...report import figures_walker as figs
+from ...safety.walker import WalkerSafetyParams
+from ...sim.faults import FaultySensor
+from ...skills.walker import learn_user_profile
 from ..base import ExperimentResult, Progress, write_outputs
 from ..walker_dmp.run import learn
 from ..walker_lab import WalkerLab, sub_progress
 from .config import EmergencyConfig
 from .headlines import notes as make_notes
-from .metrics import brake_stop_bound, drift_sweep_summary, emergency_metrics, variant_metrics
+from .metrics import (
+    brake_stop_bound,
+    drift_sweep_summary,
+    emergency_metrics,
+    resume_metrics,
+    variant_metrics,
+)
+
+#: The paper-literal variants run Algorithm 2's own emergency rule (fall patterns off).
+PAPER_SAFETY = WalkerSafetyParams(falls_check=False)
 
 
 def run(
@@ -43,21 +59,25 @@ def run(
     wall = time.perf_counter()
     lab = WalkerLab()
     setup = config.setup
-    _, model = learn(setup, lab, progress, 0.0, 0.5)
+    demos, model = learn(setup, lab, progress, 0.0, 0.5)
+    profile = learn_user_profile(demos)
+    if config.sensor_faults:  # the learning walks ran with a healthy sensor
+        _with_sensor_faults(lab, config.sensor_faults)
     tl = config.timeline()
     opts = setup.options
-    variants = [("default", opts)]
+    variants = [("default", opts, None)]
     if config.compare_variants:
         variants += [
-            ("barrier_only", replace(opts, emergency_brake=False)),
-            ("paper_release", replace(opts, anchor_on_release=False)),
+            ("barrier_only", replace(opts, emergency_brake=False), PAPER_SAFETY),
+            ("paper_release", replace(opts, anchor_on_release=False), PAPER_SAFETY),
         ]
     accel = _base_accel_limit(lab.robot)
     runs = {}
-    for k, (name, options) in enumerate(variants):
+    for k, (name, options, safety) in enumerate(variants):
         ctrl = lab.controller(
-            "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=options
-        )
+            "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=options,
+            safety=safety, profile=profile if safety is None else None,
+        )  # fmt: skip
         lo = 0.5 + 0.45 * k / len(variants)
         hi = 0.5 + 0.45 * (k + 1) / len(variants)
         rec_k = lab.run(
@@ -67,6 +87,8 @@ def run(
         )  # fmt: skip
         runs[name] = (rec_k, emergency_metrics(rec_k, config, setup.dmp.f_z_lim, accel))
     rec, metrics = runs["default"]
+    metrics.update(resume_metrics(rec, config))
+    metrics.update({f"fall_threshold_{k}_N": v for k, v in sorted(profile_thresholds(profile))})
     metrics["emergency_decel_mps2"] = opts.emergency_decel if opts.emergency_brake else math.nan
     metrics["brake_stop_bound_s"] = _brake_bound(metrics, opts, lab.robot)
     metrics.update(variant_metrics({k: m for k, (_, m) in runs.items() if k != "default"}))
@@ -91,6 +113,20 @@ def run(
     return result
 
 
+def _with_sensor_faults(lab: WalkerLab, faults) -> None:
+    """Put the fault models between the simulated F/T sensor and the robot state."""
+    site = lab.scene.site["ft_sensor"]
+    data = lab.robot.data
+    lab.robot.sensor = FaultySensor(
+        lab.robot.sensor, faults, rotation=lambda: data.site_xmat[site].reshape(3, 3)
+    )
+
+
+def profile_thresholds(profile) -> list[tuple[str, float]]:
+    """The fall patterns' thresholds (N) the default run uses for this user."""
+    return list(WalkerSafetyParams().falls.thresholds(profile).items())
+
+
 def _base_accel_limit(robot: SimRobot) -> float:
     """Straight-line acceleration limit of the simulated base (m/s^2)."""
     base = robot.scene.config.spec.base
@@ -108,8 +144,9 @@ def release_sweep(config: EmergencyConfig, lab, model, accel: float) -> dict[str
         for name, anchor in (("default", True), ("paper", False)):
             opts = replace(setup.options, anchor_on_release=anchor)
             ctrl = lab.controller(
-                "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=opts
-            )
+                "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=opts,
+                safety=None if anchor else PAPER_SAFETY,
+            )  # fmt: skip
             rec = lab.run(ctrl, setup.user, tl, duration=cfg.duration, seed=cfg.seed)
             m = emergency_metrics(rec, cfg, setup.dmp.f_z_lim, accel)
             drifts[name].append(m["drift_after_release_m"])

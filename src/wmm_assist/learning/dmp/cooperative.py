@@ -10,6 +10,9 @@ gait clock ``s`` (s since the current gait started, restarted every ``T_demo``).
   With ``release="rest"`` it clears once the load is normal and the walker is at rest
   (``|m_dot| <= v_rest``), re-anchoring ``g = m`` and ``n = 0`` so nothing moves on release; with
   ``release="reset"`` only :meth:`CooperativeDmp.reset` clears it.
+- a caller with a safety layer passes its decisions (``step(..., contact=, emergency=)``, the
+  walker passes :mod:`wmm_assist.safety`'s hands-on detection and latched emergency); they
+  replace the two force rules above, which a hung bag or a tare error can satisfy.
 - ``g_dot = m_dot_ave + xdot_f`` while ``Delta1 = 1`` (eq 17), else 0.
 - ``tau n_dot = alpha_n (beta_n (g - m) - n) + Delta1 f(kappa) + Delta2 delta A_dot`` (eq 15),
   ``tau m_dot = n + Delta2 A`` (eq 16), ``A = -1 / (eta (m_L - m)^3)`` (eq 18).
@@ -218,7 +221,16 @@ class CooperativeDmp:
         """``(f, kappa)`` of eq 13 at time ``s`` (s) since the gait started."""
         return self._forcing.at(s)
 
-    def step(self, dt: float, xdot_f: float, f_x: float, f_z: float) -> CoopDmpOutput:
+    def step(
+        self,
+        dt: float,
+        xdot_f: float,
+        f_x: float,
+        f_z: float,
+        *,
+        contact: bool | None = None,
+        emergency: bool | None = None,
+    ) -> CoopDmpOutput:
         """Advance one control tick.
 
         Parameters
@@ -229,14 +241,26 @@ class CooperativeDmp:
             Velocity from the variable admittance controller (m/s), eq 4.
         f_x, f_z : float
             Forces the user applies to the walker (N), z up (leaning gives ``f_z < 0``).
+        contact, emergency : bool, optional
+            Decisions taken elsewhere (the safety layer's hands-on detection and latched
+            emergency, :mod:`wmm_assist.safety`): when given they replace this controller's own
+            force rules for contact (``f_z <= -f_z_contact or f_x >= f_x_in``) and for the
+            emergency (``f_z < -f_z_lim or f_x > f_x_lim``). Non-finite inputs are an emergency
+            either way.
         """
         if not (dt > 0.0 and dt < math.inf):
             raise ParameterError("dt", dt, "a finite number > 0")
         p = self.params
         finite = math.isfinite(xdot_f) and math.isfinite(f_x) and math.isfinite(f_z)
         if finite:
-            normal = f_z >= -p.f_z_lim and f_x <= p.f_x_lim
-            contact = f_z <= -p.f_z_contact or f_x >= p.f_x_in
+            if emergency is None:
+                normal = f_z >= -p.f_z_lim and f_x <= p.f_x_lim
+            else:
+                normal = not emergency
+            if contact is None:
+                contact = f_z <= -p.f_z_contact or f_x >= p.f_x_in
+            else:
+                contact = bool(contact)
         else:
             normal = contact = False
             xdot_f = 0.0

@@ -251,3 +251,66 @@ class TaskPlan:
         up = float(min_jerk_unit((t - t_lift) / ramp)[0])
         down = float(min_jerk_unit((t - t_down) / ramp)[0])
         return up * (1.0 - down)
+
+
+MOTION_FRACTION = 0.05
+"""Movement onset/offset criterion: the step's speed crosses this fraction of its peak."""
+
+MOTION_SMOOTH = 0.2
+"""Width (s) of the centred moving average on the tool velocity before the criterion."""
+
+
+def _centred_mean(x: np.ndarray, n: int) -> np.ndarray:
+    if n <= 1:
+        return x
+    pad = n // 2
+    xp = np.pad(x, (pad, n - 1 - pad), mode="edge")
+    return np.convolve(xp, np.ones(n) / n, mode="valid")
+
+
+def _crossing(t: np.ndarray, s: np.ndarray, thr: float, i: int, step: int) -> float:
+    """Time where ``s`` first falls to ``thr`` walking from sample ``i`` by ``step`` (+-1),
+    linearly interpolated; the end sample's time if it never does."""
+    j = i
+    while 0 <= j + step < s.size and s[j + step] > thr:
+        j += step
+    k = j + step
+    if not 0 <= k < s.size:
+        return float(t[j])
+    w = (s[j] - thr) / (s[j] - s[k]) if s[j] != s[k] else 0.0
+    return float(t[j] + w * (t[k] - t[j]))
+
+
+def tool_motion_bounds(plan: TaskPlan, t, tool_velocity) -> dict[str, tuple[float, float]]:
+    """Ground truth of the step segmentation: when the robot's TOOL moves in each step, s.
+
+    For each step, the true tool velocity (``tool_velocity`` (n, 3), world, m/s, from the
+    simulator's state; ``t`` (n,) s) is projected on the step's direction from the plan (+z
+    for the lift, -z for the lower, the horizontal chord of the carry) and smoothed by a
+    centred moving average of :data:`MOTION_SMOOTH` s (the jitter of the hands' and sensor's
+    noise is not the step's motion); its peak is taken between the step's plan start and the
+    next step's plan start (the motion lags the plan); the onset and offset are where this
+    speed falls to :data:`MOTION_FRACTION` of the peak before and after it (the usual 5 %-of-
+    peak-velocity movement criterion). Steps may overlap (a lower that begins before the
+    carry has settled). See docs/equations.md, "Step segmentation (issue 16)".
+    """
+    tt = finite_array("t", t, (None,))
+    v = finite_array("tool_velocity", tool_velocity, (tt.size, 3))
+    if tt.size < 3:
+        raise ParameterError("t", f"{tt.size} samples", "at least 3")
+    n = max(1, int(round(MOTION_SMOOTH / float(np.median(np.diff(tt))))))
+    steps = ("lift", "carry", "lower")
+    starts = [plan.step_bounds(s)[0] for s in steps] + [np.inf]
+    out = {}
+    for k, step in enumerate(steps):
+        d = plan.step_displacement(step)
+        u = np.array([0.0, 0.0, np.sign(d[2])]) if step != "carry" else np.array([*d[:2], 0.0])
+        u = u / np.linalg.norm(u)
+        s = _centred_mean(v @ u, n)
+        win = np.flatnonzero((tt >= starts[k]) & (tt < starts[k + 1]))
+        if win.size == 0:
+            raise ParameterError("t", f"[{tt[0]}, {tt[-1]}] s", f"covering the {step} step")
+        i = int(win[np.argmax(s[win])])
+        thr = MOTION_FRACTION * float(s[i])
+        out[step] = (_crossing(tt, s, thr, i, -1), _crossing(tt, s, thr, i, +1))
+    return out

@@ -8,14 +8,16 @@ The parts of one task:
   rim speed, see :class:`ControlParams`) with the force-capability null-space velocity of eq 9
   when ``null_space=True`` plus a posture term. Demonstration mode (``skill=None``): 3-D
   admittance driven by the measured force minus the static load (the load a support surface
-  takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): lift
-  and lower by admittance in z only, driven by the measured force plus the estimated
-  demonstrator force ``f_est(z)`` (eq 25); carry by GMR velocities in x, y (eq 27) blended with a
-  convergence term toward the target.
+  takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): each
+  step follows its learned convergent dynamical system (LPV-DS, :mod:`wmm_assist.learning.ds`)
+  retargeted to the step's target, with the z admittance of the payload-compensated force as
+  compliance in lift and lower; a step switches when its target is reached (distance over the
+  step's length), timeout / table contact are logged fallbacks.
 - :func:`split_demonstration` -- automatic lift / carry / lower split of a recording.
 - :func:`learn_from_recordings` -> :class:`ComanipModel` -- GMMs per step (eqs 23-24), the
-  virtual-spring stiffness of lift and lower (eqs 25-26), GMR for the carry (eq 27), targets and
-  step lengths; saved/loaded as kind ``"comanip-model"``.
+  virtual-spring stiffness of lift and lower (eqs 25-26, from the payload-compensated F/T
+  wrench), GMR for the carry (eq 27), one LPV-DS per step, targets, step lengths, the object's
+  mass; saved/loaded as kind ``"comanip-model"`` (version 2).
 
 Frames: world, z up. Positions in the models are displacements from the step's start point (m).
 Forces: the force applied to the robot, N.

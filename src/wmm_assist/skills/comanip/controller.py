@@ -8,10 +8,14 @@ Three parts, one task:
   rim speed, see :class:`ControlParams`) with the force-capability null-space velocity of eq 9
   when ``null_space=True`` plus a posture term. Demonstration mode (``skill=None``): 3-D
   admittance driven by the measured force minus the static load (the load a support surface
-  takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): lift
-  and lower by admittance in z only, driven by the measured force plus the estimated
-  demonstrator force ``f_est(z)`` (eq 25); carry by GMR velocities in x, y (eq 27) blended with a
-  convergence term toward the target.
+  takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): each
+  step (lift, carry, lower) follows its learned convergent dynamical system (``skill.ds(step)``,
+  an LPV-DS with a quadratic Lyapunov function, retargeted to the reproduction target) at the
+  measured displacement from the step's start, rate limited to ``accel_max``; lift and lower add
+  the eq-3 admittance velocity of the payload-compensated measured force in z (compliance) and
+  log the eq-25 demonstrator-force estimate ``f_est(z)``. A step switches when the distance to its
+  target is within ``reach_tolerance`` of the step's length; timeout, table contact and
+  abandonment are logged fallbacks (``reached_[<step>_end]``).
 
 Frames: world, z up. Positions in the models are displacements from the step's start point (m).
 Forces: the force applied to the robot, N.
@@ -31,6 +35,8 @@ from ...core.validation import positive
 from ...robot.model import N_V, WmmModel
 from ...robot.pinv import WeightedPinv, rim_speed_weights
 from ...robot.spec import ARM_VELOCITY_LIMITS
+from ...safety.comanip import RateLimiter
+from .inputs import ComanipInputs
 from .model import ComanipModel
 from .params import ControlParams, ReproductionParams
 from .steps import STEPS
@@ -90,6 +96,16 @@ class ComanipController:
         if skill is not None:
             tg = self.reproduction.targets
             self.targets = np.asarray(skill.targets if tg is None else tg, dtype=float)
+            if skill.motion is None:
+                raise ParameterError("skill.motion", None, "a model learned with step motions")
+            # each step's goal (displacement from its start) and its motion retargeted to it
+            self._goals = {"lift": self.targets[0:1].copy(), "carry": self.targets[1:3].copy(),
+                           "lower": -self.targets[3:4]}  # fmt: skip
+            self._motion = {}
+            for step in STEPS:
+                ds, g = skill.ds(step), self._goals[step]
+                same = np.allclose(ds.goal, g, rtol=0.0, atol=1e-9)
+                self._motion[step] = ds if same else ds.retargeted(g, np.zeros_like(g))
         else:
             self.targets = None
         self.capability = None
@@ -113,6 +129,12 @@ class ComanipController:
         self._pinv = WeightedPinv(self.W)
         vlim = np.concatenate((np.full(4, model.spec.base.wheel_speed_limit), ARM_VELOCITY_LIMITS))
         self.velocity_limits = self.params.velocity_scale * vlim
+        sp = self.params.safety
+        alim = np.concatenate(
+            (np.full(4, model.spec.base.wheel_accel_limit), np.full(7, sp.joint_accel_max))
+        )
+        self.rate_limiter = RateLimiter(self.velocity_limits, alim)
+        self.inputs = ComanipInputs(sp)
         self.reset()
 
     # -- life cycle ------------------------------------------------------------------------
@@ -134,14 +156,28 @@ class ComanipController:
         self._step_t0 = math.nan  # time the step entered
         self._onset_t = math.nan  # time the step's motion began (its clock)
         self._sig = dict.fromkeys(
-            ("mode", "f_in_z", "f_est", "vx_cmd", "vy_cmd", "vz_cmd", "blend", "table", "rot_err"),
+            (
+                "mode",
+                "f_in_z",
+                "f_est",
+                "vx_cmd",
+                "vy_cmd",
+                "vz_cmd",
+                "remaining",
+                "table",
+                "rot_err",
+            ),
             0.0,
         )
         self._f_last = np.zeros(3)
+        self.inputs.reset()
+        self.rate_limiter.reset()
+        self._v_nom = np.zeros(1)
 
     def signals(self) -> dict[str, float]:
         """Log columns (the runner prefixes ``ctrl_``): mode code, the z admittance input (N),
-        f_est (N), commanded tool velocity (m/s), carry blend factor, table contact (0/1)."""
+        f_est (N), commanded tool velocity (m/s), the distance to the step's target over the
+        step's length (``remaining``), table contact (0/1)."""
         return dict(self._sig)
 
     # -- the loop --------------------------------------------------------------------------
@@ -150,18 +186,23 @@ class ComanipController:
         dt = positive("dt", dt)
         if self.mode == "stop":
             return self._ramp(dt)
-        bad = self._check(state)
+        bad = self.inputs.unusable(state)
         if bad:
             return self._start_stop(state, bad, dt)
         q = np.asarray(state.q, dtype=float)
         x = np.asarray(state.tool_pos, dtype=float)
         t = float(state.t)
+        fault = self.inputs.monitor(state, t, self._v_last, self.events)
+        if fault is not None:
+            self.events.append(fault.as_event())
+            return self._start_stop(state, fault.code, dt)
         if self._x_ref is None:
             self._x_ref = x.copy()
             self._z_table = x[2]
             self._q0 = q[3:].copy()
             self._enter(self.mode, t, x)
-        force = self._f_last if state.wrench_world is None else np.asarray(state.wrench_world[:3])
+        w = state.wrench_world  # None only before the first sample (see _check)
+        force = np.zeros(3) if w is None else np.asarray(w[:3], dtype=float)
         self._f_last = force
         if self.skill is None:
             lin = self._demonstration(dt, x, force)
@@ -182,6 +223,7 @@ class ComanipController:
             v = v / ratio
         if not np.isfinite(v).all():
             return self._start_stop(state, "non_finite_command", dt)
+        v = self.rate_limiter.step(dt, v)  # wheel and joint rates and accelerations
         self._v_last = v
         self._sig.update(mode=_MODE_CODES[self.mode], vx_cmd=lin[0], vy_cmd=lin[1], vz_cmd=lin[2])
         return Command.from_v(v)
@@ -223,6 +265,14 @@ class ComanipController:
         self._onset_t = t if mode == "carry" else math.nan
         self.z.reset()
         self.xy.reset()
+        self._v_nom = np.zeros(2 if mode == "carry" else 1)
+        if mode == "lower" and self.skill is not None and self.params.table:
+            # the object cannot go below the table: the lower's goal is the table when nearer
+            depth = min(float(self.targets[3]), float(x[2] - self._z_table))
+            if depth > 1e-3:
+                g = np.array([-depth])
+                self._goals["lower"] = g
+                self._motion["lower"] = self.skill.ds("lower").retargeted(g, np.zeros(1))
         self.events.append((t, f"comanip:{mode}", ""))
 
     def _finish(self, t: float, x: np.ndarray, why: str) -> None:
@@ -243,82 +293,67 @@ class ComanipController:
         self._enter(nxt, t, x)
 
     def _reproduce(self, dt: float, t: float, x: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """One step of the learned motion: the step's dynamical system (``skill.ds(step)``,
+        retargeted to the reproduction target) at the measured displacement from the step's
+        start, rate limited, plus in z the compliance admittance; the step switches when the
+        distance to the target is within ``reach_tolerance`` of the step's length (fallbacks,
+        logged: "timeout", "table", "abandoned")."""
         rp = self.reproduction
         kp = self.params.position_gain
         mode = self.mode
         if mode == "done":
-            self._sig.update(f_est=0.0, blend=0.0)
+            self._sig.update(f_est=0.0, remaining=0.0)
             return kp * (self._x_ref - x)
         d = x - self._step_start
         i = STEPS.index(mode)
         limit = rp.timeout_factor * float(self.skill.step_durations[i])
+        goal = self._goals[mode]
+        pos = d[:2] if mode == "carry" else d[2:3]
+        try:
+            v_ds = self._motion[mode].velocity(pos)
+        except ParameterError:  # non-finite state: hold (the checks stop the robot next tick)
+            v_ds = np.zeros_like(pos)
+        v_nom = self._rate_limit(v_ds, dt)
+        remaining = float(np.linalg.norm(goal - pos)) / float(np.linalg.norm(goal))
         if mode in ("lift", "lower"):
-            target = self.targets[0] if mode == "lift" else self.targets[3]
-            sign = 1.0 if mode == "lift" else -1.0
+            # eq 25: the demonstrator force the robot now supplies (logged; the force MAE)
             f_est = self.skill.f_est(mode, d[2])
-            vz = self._z_admittance(dt, force[2] + f_est)
-            progress = sign * d[2]
-            # convergence: near the target the admittance velocity is blended into a
-            # proportional approach to it (as in the carry)
-            b = _smoothstep(progress / target, rp.blend_start, rp.blend_end)
-            err = self._x_ref - x
-            v_adm = vz + self.params.tracking_gain * err[2]
-            v_att = rp.attractor_gain * (sign * target - d[2])
-            cap = max(abs(v_adm), rp.attractor_speed_min)
-            v_att = max(-cap, min(cap, v_att))
-            if b > 0.0:
-                self._x_ref[2] = x[2]
-            self._sig.update(f_est=f_est, blend=b)
-            lin = np.array([kp * err[0], kp * err[1], (1.0 - b) * v_adm + b * v_att])
-            if math.isnan(self._onset_t) and progress > rp.onset_fraction * target:
+            f_c = force[2] - float(self.skill.static_load[2])  # payload-compensated wrench
+            v_c = rp.compliance * self.z.step(dt, (f_c,))[0]
+            vz = float(v_nom[0]) + v_c
+            table = 0.0
+            if self.params.table and x[2] <= self._z_table and vz < 0.0:
+                vz, table = 0.0, 1.0  # the object rests on the table
+                self.z.reset()
+            self._sig.update(f_est=f_est, remaining=remaining, f_in_z=f_c, table=table)
+            lin = np.array([kp * (self._x_ref[0] - x[0]), kp * (self._x_ref[1] - x[1]), vz])
+            progress = float(pos[0] / goal[0])
+            if math.isnan(self._onset_t) and progress > rp.onset_fraction:
                 self._onset_t = t
-            on_table = self._sig["table"] > 0 and progress > 0.9 * target
-            if progress >= (1.0 - rp.reach_tolerance) * target:
+            if remaining <= rp.reach_tolerance:
                 self._finish(t, x, "reached")
-            elif mode == "lower" and on_table:
+            elif mode == "lower" and table > 0 and progress > 0.9:
                 self._finish(t, x, "table")
             elif not math.isnan(self._onset_t) and t - self._onset_t > limit:
                 self._finish(t, x, "timeout")
             elif math.isnan(self._onset_t) and t - self._step_t0 > rp.wait_max:
                 self._finish(t, x, "abandoned")
             return lin
-        # carry: GMR velocity in x, y blended with a convergence term; z held
-        goal = self.targets[1:3]
-        v_xy, blend = self._carry_velocity(d[:2], goal)
-        self._x_ref[:2] = x[:2]
-        self._sig.update(f_est=0.0, blend=blend, f_in_z=0.0, table=0.0)
-        lin = np.array([v_xy[0], v_xy[1], kp * (self._x_ref[2] - x[2])])
-        tol = rp.reach_tolerance * np.abs(goal)
-        if np.all(np.abs(goal - d[:2]) <= tol):
+        # carry: the 2-D motion in x, y; z held
+        self._sig.update(f_est=0.0, remaining=remaining, f_in_z=0.0, table=0.0)
+        lin = np.array([v_nom[0], v_nom[1], kp * (self._x_ref[2] - x[2])])
+        if remaining <= rp.reach_tolerance:
             self._finish(t, x, "reached")
         elif t - self._onset_t > limit:
             self._finish(t, x, "timeout")
         return lin
 
-    def _carry_velocity(self, d: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, float]:
-        rp = self.reproduction
-        length = float(np.linalg.norm(goal))
-        s = float(d @ goal) / (length * length)
-        try:
-            v_g = self.skill.carry_velocity(d)
-        except ParameterError:  # far outside the demonstrations: attractor only
-            v_g = np.zeros(2)
-        b = _smoothstep(s, rp.blend_start, rp.blend_end)
-        cap = max(float(np.linalg.norm(v_g)), rp.attractor_speed_min)
-        v_a = _cap_norm(rp.attractor_gain * (goal - d), cap)
-        return (1.0 - b) * v_g + b * v_a, b
-
-    # -- safety ----------------------------------------------------------------------------
-    def _check(self, state: RobotState) -> str:
-        for name, val in (("q", state.q), ("tool_pos", state.tool_pos), ("tool_rot", state.tool_rot),
-                          ("tool_vel", state.tool_vel)):  # fmt: skip
-            if not np.all(np.isfinite(np.asarray(val, dtype=float))):
-                return f"non_finite_{name}"
-        if state.wrench_world is not None:
-            w = np.asarray(state.wrench_world, dtype=float)
-            if w.shape != (6,) or not np.all(np.isfinite(w)):
-                return "non_finite_wrench"
-        return ""
+    def _rate_limit(self, v: np.ndarray, dt: float) -> np.ndarray:
+        """``v`` with its change since the last tick capped at ``accel_max dt`` (norm)."""
+        prev = self._v_nom if self._v_nom.shape == v.shape else np.zeros_like(v)
+        dv = _cap_norm(v - prev, self.reproduction.accel_max * dt)
+        self._v_nom = prev + dv
+        return self._v_nom
 
     def _start_stop(self, state, reason: str, dt: float) -> Command:
         self.mode = "stop"
@@ -352,16 +387,6 @@ class ComanipController:
         push = ((qm - lo < 0.05) & (v_n[4:] < 0)) | ((hi - qm < 0.05) & (v_n[4:] > 0))
         v_n[4:][push] = 0.0
         return v_n
-
-
-def _smoothstep(s: float, lo: float, hi: float) -> float:
-    """0 below ``lo``, 1 above ``hi``, ``3u^2 - 2u^3`` between (``u`` the position in it)."""
-    if s <= lo:
-        return 0.0
-    if s >= hi:
-        return 1.0
-    u = (s - lo) / (hi - lo)
-    return u * u * (3.0 - 2.0 * u)
 
 
 def _cap_norm(v: np.ndarray, cap: float) -> np.ndarray:

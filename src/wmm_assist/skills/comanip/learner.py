@@ -1,5 +1,12 @@
 """Learning a :class:`ComanipModel` from demonstrations: GMMs per step (eqs 23-24), the
-virtual-spring stiffness of lift and lower (eqs 25-26), GMR for the carry (eq 27)."""
+virtual-spring stiffness of lift and lower (eqs 25-26), GMR for the carry (eq 27), and each
+step's convergent motion (an LPV dynamical system, :mod:`wmm_assist.learning.ds`).
+
+Forces: by default the F/T sensor's wrench as the robot measures it (``fx, fy, fz``; the tool's
+own weight already removed by the sensor driver / SimRobot) minus the payload's static load (the
+object's weight share on the robot, ``static_load``), i.e. what a real robot can compute. The
+simulator's ground-truth ``demonstrator_f*`` columns, when present, are used only to report how
+far that estimate is from the truth (``info["force_estimate_error_rms_N"]``)."""
 
 from __future__ import annotations
 
@@ -11,10 +18,15 @@ import numpy as np
 from ...core.errors import LearningError, ParameterError
 from ...core.validation import finite_array, positive, positive_int
 from ...io.recording import Recording
+from ...learning.ds import DSParams
+from ...learning.ds import fit as fit_ds
 from ...learning.mixture.gmm import GMMParams, fit_gmm
 from ...learning.mixture.springs import StiffnessParams, fit_stiffness
 from .model import ComanipModel, spring_weights
 from .steps import STEPS, SplitParams, StepSplit, _velocity, split_demonstration
+
+_DS_1D = DSParams(n_components=4)
+_DS_2D = DSParams(n_components=6)
 
 
 @dataclass(frozen=True)
@@ -30,12 +42,19 @@ class LearnParams:
     stiffness : StiffnessParams
         Eq 26 settings.
     force_column : str
-        Column with the demonstrator's force; ``"demonstrator"`` -> ``demonstrator_fx/fy/fz``
-        (known in the simulator). For a lab recording give ``"f"`` (the measured ``fx, fy,
-        fz``) together with ``static_load``.
-    static_load : tuple of 3 floats
-        N, subtracted from the force columns: for a lab recording the measured force while the
-        object is held still (its weight share on the robot, e.g. ``(0, 0, -share m g)``).
+        ``"f"`` (default): the measured F/T wrench ``fx, fy, fz`` (tool weight compensated),
+        with ``static_load`` subtracted. ``"demonstrator"``: the simulator's ground truth
+        ``demonstrator_fx/fy/fz`` (for checking only; a robot does not have it).
+    static_load : tuple of 3 floats or None
+        N, the payload's static force on the sensor, subtracted from the force columns: the
+        object's weight share on the robot, ``(0, 0, -share m g)`` (what the sensor reads while
+        the object is held still by the robot and the co-carrier). None: the recordings'
+        metadata ``payload_static_load_N`` (the simulator writes it), else zero.
+    mass : float or None
+        The object's mass, kg, stored in the model. None: the recordings' metadata ``mass``,
+        else unknown (NaN).
+    motion : tuple of 3 DSParams
+        The convergent motion of lift, carry, lower (:func:`wmm_assist.learning.ds.fit`).
     spring_bandwidth : float
         Scale of the position-marginal standard deviations in eq 25's weights (default 5).
         With the EM components' own widths (1) the components barely overlap in z, so eq 25
@@ -50,8 +69,10 @@ class LearnParams:
     n_components: tuple[int, int, int] = (10, 12, 10)
     gmm: GMMParams = field(default_factory=lambda: GMMParams(reg_covar=1e-6, seed=0))
     stiffness: StiffnessParams = field(default_factory=lambda: StiffnessParams(ridge=1e-6))
-    force_column: str = "demonstrator"
-    static_load: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    force_column: str = "f"
+    static_load: tuple[float, float, float] | None = None
+    mass: float | None = None
+    motion: tuple = field(default_factory=lambda: (_DS_1D, _DS_2D, _DS_1D))
     spring_bandwidth: float = 5.0
     split: SplitParams = field(default_factory=SplitParams)
     stride: int = 1
@@ -63,18 +84,49 @@ class LearnParams:
             )
         for i, k in enumerate(self.n_components):
             positive_int(f"n_components[{i}]", k)
-        finite_array("static_load", self.static_load, (3,))
+        if self.static_load is not None:
+            finite_array("static_load", self.static_load, (3,))
         if not isinstance(self.force_column, str) or not self.force_column:
             raise ParameterError("force_column", self.force_column, "a column-name prefix")
         positive_int("stride", self.stride)
         positive("spring_bandwidth", self.spring_bandwidth)
+        if len(self.motion) != 3 or not all(isinstance(m, DSParams) for m in self.motion):
+            raise ParameterError("motion", self.motion, "three DSParams (lift, carry, lower)")
+        if self.mass is not None and not (np.isnan(self.mass) or 0.0 < self.mass <= 100.0):
+            raise ParameterError("mass", self.mass, "NaN (unknown) or (0, 100] kg")
+
+
+def step_motion(rec: Recording, split: StepSplit, step: str) -> tuple[np.ndarray, np.ndarray]:
+    """One step's path for the dynamical system: displacements from the step's start, (T, 1)
+    ``dz`` (lift, lower) or (T, 2) ``(dx, dy)`` (carry), m, and the times (T,), s."""
+    a, b = split.bounds(step)
+    pos = rec.stack(["tool_x", "tool_y", "tool_z"])[a:b]
+    d = pos - pos[0]
+    t = np.asarray(rec["t"], dtype=float)[a:b]
+    return (d[:, :2] if step == "carry" else d[:, 2:3]), t
 
 
 def _forces(rec: Recording, params: LearnParams) -> np.ndarray:
     pre = params.force_column
     names = ("fx", "fy", "fz") if pre == "f" else tuple(f"{pre}_f{a}" for a in "xyz")
     f = rec.stack(list(names))
-    return f - np.asarray(params.static_load, dtype=float)
+    if pre != "f":  # the ground truth is the demonstrator's own force: no payload in it
+        return f
+    load = np.zeros(3) if params.static_load is None else params.static_load
+    return f - np.asarray(load, dtype=float)
+
+
+def _from_metadata(recs, key: str, default):
+    """The value all recordings' metadata agree on for ``key`` (``default`` when absent)."""
+    vals = [r.metadata.get(key) for r in recs if key in (r.metadata or {})]
+    if not vals:
+        return default
+    first = np.asarray(vals[0], dtype=float)
+    if len(vals) < len(recs) or any(not np.allclose(np.asarray(v, float), first) for v in vals):
+        raise LearningError(
+            f"the recordings disagree on their metadata {key!r} ({vals}); pass it in LearnParams"
+        )
+    return first
 
 
 def step_data(rec: Recording, split: StepSplit, step: str, params: LearnParams | None = None):
@@ -124,8 +176,19 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
     recs = [r if isinstance(r, Recording) else Recording.load(r) for r in recordings]
     if not recs:
         raise LearningError("learn_from_recordings needs at least one demonstration")
+    from dataclasses import replace
+
+    load = params.static_load
+    if load is None:
+        load = tuple(float(v) for v in _from_metadata(recs, "payload_static_load_N", np.zeros(3)))
+    mass = params.mass
+    if mass is None:
+        mass = float(_from_metadata(recs, "mass", np.nan))
+    params = replace(params, static_load=load, mass=mass)
     data = {s: [] for s in STEPS}
     disp = {s: [] for s in STEPS}
+    paths = {s: [] for s in STEPS}
+    truth_err = []
     durations = {s: [] for s in STEPS}
     for rec in recs:
         split = split_demonstration(rec, params.split)
@@ -134,8 +197,19 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         for s in STEPS:
             a, b = split.bounds(s)
             data[s].append(step_data(rec, split, s, params))
+            paths[s].append(step_motion(rec, split, s))
             disp[s].append(pos[b - 1] - pos[a])
             durations[s].append(float(t[b - 1] - t[a]))
+        if params.force_column != "demonstrator" and "demonstrator_fz" in rec:
+            est = _forces(rec, params)
+            truth = rec.stack(["demonstrator_fx", "demonstrator_fy", "demonstrator_fz"])
+            truth_err.append(np.sqrt(np.mean((est - truth) ** 2, axis=0)))
+    motion = {}
+    for i, s in enumerate(STEPS):
+        try:
+            motion[s] = fit_ds(paths[s], params.motion[i])
+        except (ParameterError, LearningError) as exc:
+            raise LearningError(f"step {s}: the motion could not be learned: {exc}") from exc
     gmms, springs = {}, {}
     for i, s in enumerate(STEPS):
         X = np.vstack(data[s])
@@ -158,13 +232,17 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
     info = {
         "n_components": list(params.n_components),
         "force_column": params.force_column,
-        "static_load": list(params.static_load),
+        "static_load": [float(v) for v in params.static_load],
         "reg_covar": params.gmm.reg_covar,
         "stiffness_ridge": params.stiffness.ridge,
         "spring_bandwidth": params.spring_bandwidth,
         "residual_rms_N": {s: springs[s].residual_rms for s in ("lift", "lower")},
         "mean_durations_s": {s: float(np.mean(durations[s])) for s in STEPS},
+        "motion_components": [m.n_components for m in params.motion],
     }
+    if truth_err:
+        # how far the F/T-based demonstrator force is from the simulator's truth (N, x y z)
+        info["force_estimate_error_rms_N"] = [float(v) for v in np.mean(truth_err, axis=0)]
     return ComanipModel(
         gmms["lift"],
         gmms["carry"],
@@ -181,5 +259,8 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         ),
         n_demonstrations=len(recs),
         spring_bandwidth=params.spring_bandwidth,
+        motion=motion,
+        mass=params.mass,
+        static_load=np.asarray(params.static_load, dtype=float),
         info=info,
     )

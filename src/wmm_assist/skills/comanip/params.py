@@ -9,6 +9,42 @@ from ...control.admittance import AdmittanceParams
 from ...control.orientation import OrientationHoldParams
 from ...core.errors import ParameterError
 from ...core.validation import finite_array, in_range, nonnegative, positive
+from ...safety.comanip import ToolForceParams, TorqueSaturationParams
+from ...safety.guard import AXIA80_RANGE
+from ...safety.input import FrozenSignalParams, SensorRangeParams, StalenessParams
+
+
+@dataclass(frozen=True)
+class ComanipSafetyParams:
+    """The co-manipulation monitors (docs/safety.md): sensor range on the force channels
+    (Axia80, strict at the range: the paper's 1.6 m object drives the 20 N m torque channels
+    into clipping in normal carries, so their flag is logged, not a stop), staleness (50 ms),
+    frozen signal (50 ms), tool force (150 N, steps of 60 N), joint torque saturation (0.98 of
+    the limit while the joint fails to follow its command by 0.05 rad/s, for 8 s: the
+    simulated demonstrations stall a joint at its limit for up to 7.1 s and still succeed; on
+    hardware choose well below, e.g. 0.5 s) and the
+    joint acceleration limit of the command (rad/s^2; the wheels use the base's
+    13.1 rad/s^2)."""
+
+    range: SensorRangeParams = field(
+        default_factory=lambda: SensorRangeParams(AXIA80_RANGE, margin=1.0)
+    )
+    staleness: StalenessParams = field(default_factory=StalenessParams)
+    frozen: FrozenSignalParams = field(default_factory=FrozenSignalParams)
+    tool_force: ToolForceParams = field(default_factory=ToolForceParams)
+    torque: TorqueSaturationParams = field(
+        default_factory=lambda: TorqueSaturationParams(hold_time=8.0)
+    )
+    joint_accel_max: float = 20.0
+
+    def __post_init__(self):
+        kinds = {"range": SensorRangeParams, "staleness": StalenessParams,
+                 "frozen": FrozenSignalParams, "tool_force": ToolForceParams,
+                 "torque": TorqueSaturationParams}  # fmt: skip
+        for name, cls in kinds.items():
+            if not isinstance(getattr(self, name), cls):
+                raise ParameterError(name, getattr(self, name), f"a {cls.__name__}")
+        positive("joint_accel_max", self.joint_accel_max)
 
 
 @dataclass(frozen=True)
@@ -47,10 +83,14 @@ class ControlParams:
         the joints in rad/s (see docs/equations.md: with literal rad/s wheels the
         minimum-norm solution leaves a 1.6 m carry almost entirely to the arm).
     stop_time : float
-        s; on a bad measurement the joint/wheel command ramps linearly to zero over this time.
+        s; on a bad measurement the joint/wheel command ramps linearly to zero over this time
+        (default 0.09 s: commanded standstill within 100 ms of the fault, as the walker's
+        brake profile; the direction of every rate is kept on the way down).
     velocity_scale : float
         Fraction (0, 1] of the wheel and joint velocity limits the command may reach (the whole
         command is scaled uniformly, so the task direction is kept).
+    safety : ComanipSafetyParams
+        The safety monitors and the command's rate limits (docs/safety.md).
     """
 
     admittance: AdmittanceParams = field(default_factory=AdmittanceParams.demonstration)
@@ -62,8 +102,9 @@ class ControlParams:
     table: bool = True
     null_space: bool = True
     wheel_weight: float | None = None
-    stop_time: float = 0.2
+    stop_time: float = 0.09
     velocity_scale: float = 0.9
+    safety: ComanipSafetyParams = field(default_factory=ComanipSafetyParams)
 
     def __post_init__(self):
         if not isinstance(self.admittance, AdmittanceParams) or self.admittance.n_axes != 3:
@@ -78,6 +119,8 @@ class ControlParams:
         if self.wheel_weight is not None:
             positive("wheel_weight", self.wheel_weight)
         in_range("velocity_scale", self.velocity_scale, 0.0, 1.0, low_open=True)
+        if not isinstance(self.safety, ComanipSafetyParams):
+            raise ParameterError("safety", self.safety, "a ComanipSafetyParams")
 
 
 @dataclass(frozen=True)
@@ -90,36 +133,32 @@ class ReproductionParams:
         ``(lift dz, carry dx, carry dy, lower |dz|)`` in m; None: the model's (the mean
         demonstrated displacements). Sec 7.3 uses (0.16, 0.9, -1.35, 0.16).
     reach_tolerance : float
-        A step's target counts as reached when the remaining displacement is within this
-        fraction of the target on every axis (relative, > 0).
+        A step's target counts as reached when the distance to it (the norm of the remaining
+        displacement) is within this fraction of the step's length (the norm of its target).
     onset_fraction : float
         Lift/lower: the step's clock starts when the displacement exceeds this fraction of the
         target (the robot waits for the user before that).
     timeout_factor : float
-        A step also ends when its clock exceeds this times the longest demonstration of the step
-        (Sec 7.3: "the number of iterations outstretched the demonstration samples' length").
+        A step also ends (logged fallback "timeout") when its clock exceeds this times the
+        longest demonstration of the step (Sec 7.3: "the number of iterations outstretched the
+        demonstration samples' length").
     wait_max : float
         s; a lift or lower that has not started after this long is abandoned (robot holds).
-    blend_start, blend_end : float
-        Carry convergence: with progress ``s`` (projection of the displacement on the target
-        direction over the target length), the command is ``(1 - b) v_GMR + b v_att``, ``b``
-        rising smoothly from 0 at ``blend_start`` to 1 at ``blend_end``.
-    attractor_gain : float
-        1/s; ``v_att = attractor_gain (target - d)``, its norm capped at
-        ``max(|v_GMR|, attractor_speed_min)``.
-    attractor_speed_min : float
-        m/s, see ``attractor_gain``.
+    accel_max : float
+        m/s^2; the step's motion (the learned dynamical system's velocity) is rate limited to
+        this acceleration norm (the DS leaves a start at cruising speed).
+    compliance : float
+        [0, 1]; gain of the eq-3 admittance velocity, driven by the measured force minus the
+        payload's static load, added to the lift/lower motion in z (0: stiff, the motion alone).
     """
 
     targets: tuple[float, float, float, float] | None = None
     reach_tolerance: float = 0.01
     onset_fraction: float = 0.03
-    timeout_factor: float = 1.0
+    timeout_factor: float = 1.5
     wait_max: float = 15.0
-    blend_start: float = 0.7
-    blend_end: float = 0.95
-    attractor_gain: float = 2.0
-    attractor_speed_min: float = 0.02
+    accel_max: float = 0.3
+    compliance: float = 1.0
 
     def __post_init__(self):
         if self.targets is not None:
@@ -133,7 +172,5 @@ class ReproductionParams:
         in_range("onset_fraction", self.onset_fraction, 0.0, 0.5, low_open=True)
         positive("timeout_factor", self.timeout_factor)
         positive("wait_max", self.wait_max)
-        in_range("blend_start", self.blend_start, 0.0, 1.0)
-        in_range("blend_end", self.blend_end, self.blend_start, 1.0, low_open=True)
-        positive("attractor_gain", self.attractor_gain)
-        positive("attractor_speed_min", self.attractor_speed_min)
+        positive("accel_max", self.accel_max)
+        in_range("compliance", self.compliance, 0.0, 1.0)

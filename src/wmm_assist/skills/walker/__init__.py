@@ -6,6 +6,7 @@ from .controller import (
     WalkerDmpOptions,
     default_vac_params,
     learn_from_recordings,
+    learn_user_profile,
     load_model,
 )
 
@@ -15,5 +16,6 @@ __all__ = [
     "WalkerDmpOptions",
     "default_vac_params",
     "learn_from_recordings",
+    "learn_user_profile",
     "load_model",
 ]
