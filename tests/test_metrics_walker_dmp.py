@@ -81,22 +81,25 @@ def test_after_start_peak_power():
         after_start_metrics({"vac": vac}, 99.0)  # nothing after the start-up
 
 
-def test_loop_analysis_velocity_reading_has_the_analytic_pole():
-    # velocity reading: L = (c s + k) / U / (s (tau_a s + 1)); closed loop
-    # tau_a s^2 + (1 + c/U) s + k/U = 0
+def test_loop_analysis_uses_the_coupled_loop_model():
+    # the paper's user is a velocity source: the arm alone, Z_h = k / s + c; the VAC alone
+    # (issue 15's model: skills/walker/stability.py, its analytic poles tested there)
+    from wmm_assist.skills.walker import stability as stab
+
     cfg = DmpConfig()
     model = SimpleNamespace(params=SimpleNamespace(alpha_n=4.0, beta_n=1.0, tau=1.0))
     m = loop_analysis(cfg, model)
     k, c = cfg.user.arm_stiffness, cfg.user.arm_damping
     ups, lam = cfg.vac.x.damping0, cfg.vac.x.inertia0
-    tau_a = lam / ups
     assert m["loop_user_vac_gain_per_s"] == pytest.approx(k / ups)
-    assert m["loop_vac_lag_s"] == pytest.approx(tau_a)
+    assert m["loop_vac_lag_s"] == pytest.approx(lam / ups)
     assert m["loop_dmp_omega_radps"] == pytest.approx(2.0)
-    poles = np.roots([tau_a, 1.0 + c / ups, k / ups])
-    dominant = poles[np.argmax(poles.real)]
-    assert m["loop_alt_pole_real"] == pytest.approx(dominant.real, rel=1e-9)
-    assert m["loop_alt_pole_imag"] == pytest.approx(abs(dominant.imag), abs=1e-9)
+    human = stab.HumanLoopParams(k, c, 1e6, 0.5, 0.0)
+    vac = stab.loop_margins_at(human, stab.WalkerLoopParams("vac", lam, ups))
+    assert m["loop_vac_phase_margin_deg"] == pytest.approx(vac["phase_margin_deg"])
+    assert m["loop_vac_pole_real"] == pytest.approx(vac["pole_real"])
+    # the deployed follow walker has the margin, the paper's eq 17 path does not
+    assert m["loop_phase_margin_deg"] >= 45.0 > m["loop_paper_phase_margin_deg"]
 
 
 def test_loop_margins_of_an_integrator_has_90_degrees():

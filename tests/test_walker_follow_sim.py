@@ -1,0 +1,53 @@
+"""Closed loop in the simulator (issue 15): a walking person (body, arms, reaction) with the
+walker whose learned gait is faster than the person walks today. The paper's eq 17 walker
+leads and pulls; the follow walker matches the person and never pulls below -10 N."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from wmm_assist.backends.sim.runner import Contact, Simulation
+from wmm_assist.experiments.walker_dmp.config import DmpConfig
+from wmm_assist.experiments.walker_lab import WalkerLab
+from wmm_assist.sim.people.prior import load_prior
+from wmm_assist.sim.people.walking_person import WalkingPerson
+from wmm_assist.skills.walker import learn_from_recordings
+
+pytestmark = pytest.mark.slow
+
+
+def _run(lab, person, ctrl, duration, seed, timeline=()):
+    body = WalkingPerson(person, timeline)
+    sim = Simulation(lab.robot, [Contact("user", body, "tool", ("handle_left", "handle_right"))])
+    return sim.run(ctrl, duration, lab.q0, seed=seed)
+
+
+def test_follow_walker_does_not_pull_a_user_slower_than_the_learned_gait():
+    lab, cfg = WalkerLab(), DmpConfig()
+    # a person of the tuning population (seed 1000, person 7: 0.30 m/s, 1.8 s, k = 357 N/m)
+    person = load_prior().walker.person(1000, 7)
+    demos = [
+        _run(lab, person, lab.controller("learning", vac_params=cfg.learning_vac), 15.0, s)
+        for s in (1, 2, 3)
+    ]
+    model = learn_from_recordings(demos, cfg.gait)
+    slow = 0.7  # today the person walks at 70 % of their demonstrations' pace
+    out = {}
+    for path in ("follow", "attractor"):
+        ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
+                              dmp_options=replace(cfg.options, xf_path=path))  # fmt: skip
+        rec = _run(lab, person, ctrl, 25.0, 7, [(0.0, "pace", {"factor": slow})])
+        t = np.asarray(rec["t"])
+        f = np.asarray(rec["ctrl_fx_base"])
+        keep = (t >= 4.0) & np.isfinite(f)
+        speed = (rec["base_x"][-1] - rec["base_x"][t >= 10.0][0]) / (t[-1] - 10.0)
+        intended = float(np.mean(np.asarray(rec["user_v_intended"])[t >= 10.0]))
+        out[path] = (float(f[keep].min()), float(speed / intended))
+    assert model.m_dot_ave > slow * person.mean_speed * 1.1  # the learned gait would lead
+    f_min, ratio = out["follow"]
+    assert f_min >= -10.0
+    assert abs(ratio - 1.0) < 0.1  # the walker walks at the person's speed of today
+    assert out["attractor"][0] < f_min  # eq 17 pulls harder (it leads with the learned speed)
