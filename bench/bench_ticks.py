@@ -111,7 +111,8 @@ def _kinematic_state(model, t, q, q_dot, force) -> RobotState:
     w = np.concatenate((force, np.zeros(3)))
     return RobotState(
         t, q.copy(), q_dot.copy(), np.zeros(4), np.zeros(7),
-        WrenchSample(t, sensor_rot.T @ w[:3]), w, sensor_rot, tool_pos, tool_rot, tool_vel,
+        WrenchSample(t, np.concatenate((sensor_rot.T @ w[:3], sensor_rot.T @ w[3:]))), w,
+        sensor_rot, tool_pos, tool_rot, tool_vel,
     )  # fmt: skip
 
 

@@ -22,8 +22,12 @@ MODULES = [
     "bench_control",
     "bench_dmp",
     "bench_gmm",
+    "bench_ds",
     "bench_capability",
     "bench_sim",
+    "bench_study",
+    "bench_ticks",
+    "bench_runtime",
 ]
 
 

@@ -3,8 +3,8 @@ experiment's user) and ``wmm-assist robot walker`` (the cooperative DMP through 
 
 Every DDS participant is on 127.0.0.1 only (both commands run with ``--loopback``: multicast
 off, 127.0.0.1 the only peer), with a domain id no other test of this run uses; every wait and
-subprocess is bounded. No test asserts a time of the machine (the jitter is printed; its bound
-is asserted only in the slow test), only simulated times read from the served side's log.
+subprocess is bounded. No test asserts a time of the machine (the jitter is printed, and measured in bench/), only
+simulated times read from the served side's log.
 """
 
 from __future__ import annotations
@@ -219,17 +219,19 @@ def test_two_process_walk_matches_the_in_process_walk(tmp_path, gait_model, doma
 
 
 @pytest.mark.slow
-def test_full_personalisation_walk_and_jitter(tmp_path, gait_model, domain):
-    """The walker-dmp personalisation walk at full length (3.2 m at 0.174 m/s, about 18.4 s),
-    and the loop's jitter p99 <= 2 ms at 100 Hz (a timing assertion: slow suite only, on an
-    otherwise idle machine)."""
+def test_full_personalisation_walk(tmp_path, gait_model, domain, capsys):
+    """The walker-dmp personalisation walk at full length (3.2 m at 0.174 m/s, about 18.4 s).
+    The loop's jitter is printed, not asserted (no timing thresholds in tests: it depends on the
+    machine's load; its figure is measured by ``bench/run.py --only realtime_jitter``)."""
     walk = 18.5
     out = _two_process_walk(tmp_path, gait_model, domain, walk)
     ref = _in_process(gait_model, walk)
     rel = _check_walk(out, ref, walk)
     assert abs(rel["force_mean"]) <= 0.15, rel
-    # the goal of issue 17 (jitter p99 <= 2 ms at 100 Hz): a timing assertion, slow suite only
-    assert out["runtime"]["jitter_p99"] <= 2e-3, out["runtime"]["jitter_p99"]
+    with capsys.disabled():
+        print(
+            f"\n  jitter p99 {out['runtime']['jitter_p99'] * 1e3:.2f} ms at 100 Hz (issue 17 aims <= 2)"
+        )
 
 
 def _last_command_and_stop(served, t_after: float) -> tuple[float, float, float]:
