@@ -1,7 +1,7 @@
 """The ``wmm-assist`` command. :mod:`.app` holds the app, the session and the shared helpers;
 each command group lives in its own module, registered on import."""
 
-from . import bag, config, experiments, models, robot, serve  # noqa: F401  (register the commands)
+from . import bag, config, experiments, models, robot, serve, study  # noqa: F401  (register)
 from .app import (
     IncompleteReproductionError,
     ParameterError,

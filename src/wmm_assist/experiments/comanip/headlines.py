@@ -33,12 +33,26 @@ HEADLINES.append(_h("1kg", "velocity_mae_mps", "carry velocity MAE", 0.0057, "m/
                     "(informational)"))  # fmt: skip
 
 
+def _per_step(errors) -> str:
+    """``{'lift': 0.0240368..., ...}`` as ``lift 0.024, ...`` (a note is read, not parsed)."""
+    if isinstance(errors, dict):
+        return ", ".join(f"{k} {_number(v)}" for k, v in errors.items())
+    return str(errors)
+
+
+def _number(v) -> str:
+    return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+
 def notes(notes: list[str], key: str, m: dict) -> None:
     if not m["target_error_max_rel"] <= 0.07:
         notes.append(f"{key}: a target was missed by more than 7 % "
-                     f"({m['target_error_rel']}, step ends {m['step_end']})")  # fmt: skip
+                     f"({_per_step(m['target_error_rel'])}; step ends "
+                     f"{_per_step(m['step_end'])})")  # fmt: skip
     elif not m["target_error_max_rel"] <= 0.02:
-        notes.append(f"{key}: targets within 7 % but not the 2 % aim ({m['target_error_rel']})")
+        notes.append(
+            f"{key}: targets within 7 % but not the 2 % aim ({_per_step(m['target_error_rel'])})"
+        )
     if not m["force_mae_rel"] <= 0.0835:
         notes.append(
             f"{key}: force MAE {m['force_mae_N']:.2f} N ({m['force_mae_rel']:.3f} of the peak "
