@@ -306,3 +306,17 @@ def test_comanip_torque_saturation():
     ok = np.array([30.0, 30, 30, 30, 12, 12, 12])
     assert all(m.check(Observation(t=k * DT, joint_torque=ok)) is None for k in range(100))
     assert m.check(Observation(t=0, joint_torque=np.full(7, np.nan))).code == "bad_state"
+
+
+def test_push_of_a_fast_steady_walk_is_not_a_fall():
+    """A user walking at 0.6 m/s pushes the VAC with about 45 N: not an emergency, while the
+    same push on a walker that stands still (a fall onto it) is one, and the hard limit stays."""
+    m = FallPatterns()
+    fast = Observation(t=1.0, wrench=(46.0, 0.0, -10.0, 0.0), velocity=(0.6, 0.0, 0.0))
+    assert m.check(fast) is None
+    still = Observation(t=1.0, wrench=(46.0, 0.0, -10.0, 0.0), velocity=(0.0, 0.0, 0.0))
+    assert m.check(still).code == "push_excess"
+    hard = Observation(t=1.0, wrench=(125.0, 0.0, -10.0, 0.0), velocity=(5.0, 0.0, 0.0))
+    assert m.check(hard).code == "push_excess"
+    backwards = Observation(t=1.0, wrench=(46.0, 0.0, -10.0, 0.0), velocity=(-0.6, 0.0, 0.0))
+    assert m.check(backwards).code == "push_excess"

@@ -22,6 +22,7 @@ from ..core.errors import ParameterError
 from ..core.validation import nonnegative, positive
 
 _CACHE_SIZE = 16
+_SHARED: dict = {}  # (AdmittanceParams, dt) -> coefficients, see Admittance._coefficients
 
 
 @dataclass(frozen=True)
@@ -148,24 +149,35 @@ class Admittance:
         if coef is None:
             if not (dt > 0.0 and math.isfinite(dt)):
                 raise ParameterError("dt", dt, "a finite period > 0 s")
-            ad, bd = zoh_matrices(self.params, dt)
-            coef = [
-                (
-                    float(ad[i, 0, 0]),
-                    float(ad[i, 0, 1]),
-                    float(ad[i, 1, 0]),
-                    float(ad[i, 1, 1]),
-                    float(bd[i, 0]),
-                    float(bd[i, 1]),
-                )
-                for i in range(self.n_inputs)
-            ]
+            # shared by every admittance with equal parameters (a controller makes new ones
+            # at each reset; the matrix exponential is the costly part of a first tick)
+            key = (self.params, dt)
+            coef = _SHARED.get(key)
+            if coef is None:
+                coef = self._discretise(dt)
+                if len(_SHARED) >= 4 * _CACHE_SIZE:
+                    _SHARED.clear()
+                _SHARED[key] = coef
             if len(self._cache) >= _CACHE_SIZE:
                 self._cache.clear()
             self._cache[dt] = coef
         self._dt = dt
         self._coef = coef
         return coef
+
+    def _discretise(self, dt: float) -> list[tuple[float, ...]]:
+        ad, bd = zoh_matrices(self.params, dt)
+        return [
+            (
+                float(ad[i, 0, 0]),
+                float(ad[i, 0, 1]),
+                float(ad[i, 1, 0]),
+                float(ad[i, 1, 1]),
+                float(bd[i, 0]),
+                float(bd[i, 1]),
+            )
+            for i in range(self.n_inputs)
+        ]
 
     def step(self, dt: float, force) -> tuple[float, ...]:
         """Advance one control period.

@@ -40,8 +40,9 @@ def so3_log(rotation) -> np.ndarray:
     Accurate near 0 and near pi (at exactly pi either of the two equivalent vectors is returned).
     """
     r = np.asarray(rotation, dtype=float)
-    w = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    c = min(1.0, max(-1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
+    w = np.array([r21 - r12, r02 - r20, r10 - r01])
+    c = min(1.0, max(-1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     s = 0.5 * math.sqrt(float(w @ w))
     theta = math.atan2(s, c)
     if theta < 1e-6:
@@ -61,9 +62,19 @@ def so3_log(rotation) -> np.ndarray:
 def check_rotation(name: str, value) -> np.ndarray:
     """Return ``value`` as a (3, 3) rotation matrix or raise ParameterError."""
     r = finite_array(name, value, (3, 3))
-    if np.max(np.abs(r.T @ r - np.eye(3))) > _ORTHO_TOL or np.linalg.det(r) <= 0.0:
+    if np.abs(r.T @ r - _EYE3).max() > _ORTHO_TOL or _det3(r) <= 0.0:
         raise ParameterError(name, value, f"a rotation matrix (R^T R = I within {_ORTHO_TOL})")
     return r
+
+
+_EYE3 = np.eye(3)
+
+
+def _det3(r: np.ndarray) -> float:
+    """Determinant of a 3 x 3 matrix by cofactors (plain floats; the sign test of
+    :func:`check_rotation`, where the matrix is orthonormal to 1e-6 and det is +-1)."""
+    (a, b, c), (d, e, f), (g, h, i) = r.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 @dataclass(frozen=True)

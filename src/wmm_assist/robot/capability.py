@@ -132,6 +132,8 @@ class ForceCapability:
             D[:, b] = [1.0 if jb[k] in anc else 0.0 for k in range(7)]
         self._D = D
         self._g = -float(m.opt.gravity[2])
+        self._u_list = tuple(float(x) for x in self._u)
+        self._Y = np.empty((7, 3, 2))  # scratch of gradient()
         self._lo = np.minimum(np.arange(7)[:, None], np.arange(7)[None, :])
         self._hi = np.maximum(np.arange(7)[:, None], np.arange(7)[None, :])
 
@@ -181,7 +183,55 @@ class ForceCapability:
         return self._terms_from(Jm, tau_g)
 
     def gradient(self, q) -> np.ndarray:
-        """grad_{q_m} sigma, shape (7,), analytic (units of sigma per rad)."""
+        """grad_{q_m} sigma, shape (7,), analytic (units of sigma per rad).
+
+        The same derivative as :meth:`_gradient_reference`, arranged to need no (7, 3, 7)
+        derivative tensor and one factorisation of A = J_m J_m^T: with g = A^-1 f every term
+        is a contraction v . dJ_j[:, i] for v in (u, f, g), and v . (a_l x J_h) is one
+        batched product with the axes' cross-product matrices [a_l]_x.
+        """
+        p = self.params
+        md = self.model
+        md._load(q)
+        m, d = md.mj_model, md.mj_data
+        jnt = self._jnt
+        a = d.xaxis[jnt]  # (7, 3) world axes
+        o = d.xanchor[jnt]  # (7, 3) world anchors
+        K = (a[:, _SKEW_IDX] * _SKEW_SIGN).reshape(7, 3, 3)  # K[k] @ b = a_k x b
+        mass = m.body_mass
+        Y = self._Y  # [:, :, 0] the tool point, [:, :, 1] the mass moments, both about o_k
+        np.subtract(d.site_xpos[self._site], o, out=Y[:, :, 0])
+        np.subtract(self._D @ (mass[:, None] * d.xipos), (self._D @ mass)[:, None] * o,
+                    out=Y[:, :, 1])  # fmt: skip
+        KY = K @ Y
+        Jc = KY[:, :, 0]  # (7, 3): column k of Jm
+        G = KY[:, :, 1]  # (7, 3): a_k x (S_k - M_k o_k)
+        tau_g = self._g * G[:, 2]
+        lo, hi = self._lo, self._hi
+        # z of a_l x G_h at (min, max): symmetric, [i, j] = d tau_i / d q_j
+        Z = np.multiply.outer(a[:, 0], G[:, 1]) - np.multiply.outer(a[:, 1], G[:, 0])
+        dtau = self._g * Z[lo, hi]
+        Ju = Jc @ self._u  # u^T J_m, (7,)
+        wJu = self._w2 * Ju
+        s = float(wJu @ Ju)
+        A = Jc.T @ Jc
+        f, g = _spd3_solve2(A, tau_g @ Jc)
+        V = np.array((self._u_list, f, g)).T  # (3, 3), columns u, f, g
+        # T[j, i, v] = v . dJ_j[:, i] = v . (a_min x Jc_max) = -(a_min x v) . Jc_max
+        T = (Jc @ (K @ V))[lo, hi]
+        h_g = Jc @ V[:, 2]
+        # ds/dq_j = 2 u^T dJ_j W^2 J^T u
+        d_sigma1 = (2.0 / (s * s)) * (T[:, :, 0] @ wJu)
+        # d sigma2 / dq_j = 2 f . df_j / rho, df_j = A^-1 (dJ_j tau_g + J dtau_j - dJ_j J^T f
+        # - J dJ_j^T f), so f . df_j = g . (...); T carries the minus sign of its last line
+        d_sigma2 = (2.0 / p.rho) * (
+            (Jc @ V[:, 1] - tau_g) @ T[:, :, 2].T + (dtau + T[:, :, 1]) @ h_g
+        )
+        return p.w1 * d_sigma1 - p.w2 * d_sigma2
+
+    def _gradient_reference(self, q) -> np.ndarray:
+        """grad_{q_m} sigma through the full derivative tensor of :meth:`_kinematics` (the
+        direct transcription; the test of :meth:`gradient`)."""
         p = self.params
         Jm, dJ, tau_g, dtau = self._kinematics(q)
         u = self._u
@@ -213,6 +263,42 @@ class ForceCapability:
     def null_velocity(self, q) -> np.ndarray:
         """Eq 9: v_N = k_N [0_4; grad_{q_m} sigma], shape (11,)."""
         return np.concatenate((np.zeros(4), self.params.k_n * self.gradient(q)))
+
+
+# [a]_x = [[0, -a_z, a_y], [a_z, 0, -a_x], [-a_y, a_x, 0]], row-major, from a's components
+_SKEW_IDX = np.array([0, 2, 1, 2, 0, 0, 1, 0, 0])
+_SKEW_SIGN = np.array([0.0, -1.0, 1.0, 1.0, 0.0, -1.0, -1.0, 1.0, 0.0])
+
+
+def _spd3_solve2(A: np.ndarray, b: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``x = A^-1 b`` and ``A^-1 x`` for a symmetric positive definite 3 x 3 ``A``, by a
+    Cholesky factorisation in plain floats (no LAPACK call for a 3 x 3); falls back to
+    :func:`numpy.linalg.solve` when ``A`` is not numerically positive definite."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = A.tolist()
+    l00 = a00
+    if l00 > 0.0:
+        l00 = math.sqrt(l00)
+        l10, l20 = a01 / l00, a02 / l00
+        l11 = a11 - l10 * l10
+        if l11 > 0.0:
+            l11 = math.sqrt(l11)
+            l21 = (a12 - l20 * l10) / l11
+            l22 = a22 - l20 * l20 - l21 * l21
+            if l22 > 0.0:
+                l22 = math.sqrt(l22)
+
+                def solve(b0, b1, b2):
+                    y0 = b0 / l00
+                    y1 = (b1 - l10 * y0) / l11
+                    y2 = (b2 - l20 * y0 - l21 * y1) / l22
+                    x2 = y2 / l22
+                    x1 = (y1 - l21 * x2) / l11
+                    return ((y0 - l10 * x1 - l20 * x2) / l00, x1, x2)
+
+                x = solve(*b.tolist())
+                return x, solve(*x)
+    x = np.linalg.solve(A, b)
+    return tuple(x.tolist()), tuple(np.linalg.solve(A, x).tolist())
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

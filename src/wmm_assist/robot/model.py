@@ -70,6 +70,7 @@ class WmmModel:
                 lo[i], hi[i] = j.range
         #: arm joint position limits, rad, shape (7,) each (inf for continuous joints)
         self.q_lower, self.q_upper = lo, hi
+        self._q_key: bytes | None = None  # q of the kinematics now in mj_data (see _load)
 
     # -- state -------------------------------------------------------------------------------
     def _frame_id(self, frame: str) -> int:
@@ -79,13 +80,26 @@ class WmmModel:
             raise ParameterError("frame", frame, f"one of {list(self.frames)}") from None
 
     def _load(self, q) -> float:
-        """Put q into the model's data and run kinematics; returns the base yaw."""
+        """Put q into the model's data and run kinematics; returns the base yaw.
+
+        The data are kept for the last q loaded: the same q again (bit for bit) reuses them,
+        so a tick that asks several frames or the Jacobian at one q runs the kinematics once.
+        Call :meth:`invalidate` after changing ``mj_model`` or ``mj_data`` by hand.
+        """
         q = _checked_q(q)
+        key = q.tobytes()
+        if key == self._q_key:
+            return float(q[2])
         self._qpos[:] = q
         m, d = self.mj_model, self.mj_data
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
+        self._q_key = key
         return float(q[2])
+
+    def invalidate(self) -> None:
+        """Forget the cached kinematics (the next call recomputes them)."""
+        self._q_key = None
 
     # -- kinematics --------------------------------------------------------------------------
     def fk(self, q, frame: str = "tool") -> tuple[np.ndarray, np.ndarray]:

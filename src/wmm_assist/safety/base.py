@@ -110,12 +110,19 @@ def parse_vector(raw, n: int) -> tuple[float, ...] | None:
         if isinstance(raw, np.ndarray):
             if raw.ndim != 1 or raw.shape[0] != n or raw.dtype.kind not in "fiu":
                 return None
+            if raw.dtype == _F64:  # already floats: no converted copy needed
+                return tuple(raw.tolist())
             return tuple(raw.astype(float).tolist())
         if isinstance(raw, str | bytes) or raw is None:
             return None
         vals = tuple(raw)
         if len(vals) != n:
             return None
+        for v in vals:  # the usual input, Python floats already: returned as they are
+            if type(v) is not float:
+                break
+        else:
+            return vals
         out = []
         for v in vals:
             if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
@@ -129,6 +136,15 @@ def parse_vector(raw, n: int) -> tuple[float, ...] | None:
 def all_finite(values) -> bool:
     """True when every entry of a sequence of floats is finite (never raises)."""
     try:
-        return all(-math.inf < v < math.inf for v in values)
+        return all(map(_isfinite, values))
     except TypeError:
         return False
+    except OverflowError:  # an int too large for a float: finite all the same
+        try:
+            return all(-math.inf < v < math.inf for v in values)
+        except TypeError:
+            return False
+
+
+_isfinite = math.isfinite
+_F64 = np.dtype(np.float64)

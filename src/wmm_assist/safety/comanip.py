@@ -183,9 +183,12 @@ class TorqueSaturation:
             return MonitorFault(
                 "bad_state", self.name, obs.t, Action.STOP, f"torque shape {tau.shape}"
             )
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             return MonitorFault("bad_state", self.name, obs.t, Action.STOP, "non-finite torque")
         sat = np.abs(tau) >= self._thr
+        if not sat.any():  # the usual tick: nothing saturated, every timer off
+            self._since.fill(np.nan)
+            return None
         lag = obs.extra.get("joint_lag")
         if lag is not None:
             lag = np.asarray(lag, dtype=float)
@@ -196,7 +199,7 @@ class TorqueSaturation:
         start = sat & np.isnan(since)
         since[start] = obs.t
         long = sat & (obs.t - since >= self.params.hold_time - 1e-9)
-        if np.any(long):
+        if long.any():
             j = int(np.argmax(long))
             return MonitorFault(
                 self.code, self.name, obs.t, Action.STOP, f"joint {j + 1} at {tau[j]:.1f} N m"
@@ -224,13 +227,13 @@ class RateLimiter:
 
     def step(self, dt: float, v) -> np.ndarray:
         v = np.asarray(v, dtype=float)
-        if v.shape != self.v_max.shape or not np.all(np.isfinite(v)):
+        if v.shape != self.v_max.shape or not np.isfinite(v).all():
             v = np.zeros_like(self.v_max)
-        r = float(np.max(np.abs(v) / self.v_max))
+        r = float((np.abs(v) / self.v_max).max())
         if r > 1.0:
             v = v / r
         d = v - self.prev
-        k = float(np.max(np.abs(d) / (self.a_max * dt)))
+        k = float((np.abs(d) / (self.a_max * dt)).max())
         out = self.prev + d / k if k > 1.0 else v
         self.prev = out
         return out.copy()

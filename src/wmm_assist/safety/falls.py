@@ -84,7 +84,10 @@ class FallParams:
     ``clip(gain * normal + offset, floor, hard)`` from the :class:`UserProfile`.
 
     Defaults: lean floor 40 N (paper Sec 5), hard 60 N, ``load_p99 + 20 N``; push floor 40 N
-    (paper), hard 120 N, ``1.5 push_p99 + 10 N``; pull floor 25 N, hard 40 N, ``|pull_p01| +
+    (paper), hard 120 N, ``1.5 push_p99 + 10 N``, raised by ``push_per_speed`` (80 Ns/m, the
+    learning-mode VAC's damping) times the measured forward speed, never past the hard limit
+    (the paper's user pushed 18 N at 0.17 m/s; a user walking at 0.6 m/s pushes the VAC with
+    about 41-48 N in normal walking); pull floor 25 N, hard 40 N, ``|pull_p01| +
     15 N`` (the DMP walker's normal pulls reach about 16 N); side floor 45 N, hard 60 N,
     ``side_p99 + 20 N`` (a simulated 90 degree turn pushes the handle sideways with up to
     about 31 N, and the learning walks are straight); load loss from >= 8 N to < 2 N within 0.15 s while moving faster
@@ -98,6 +101,7 @@ class FallParams:
     push_hard: float = 120.0
     push_gain: float = 1.5
     push_offset: float = 10.0
+    push_per_speed: float = 80.0
     pull_floor: float = 25.0
     pull_hard: float = 40.0
     pull_offset: float = 15.0
@@ -111,7 +115,7 @@ class FallParams:
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
-            if name.endswith("_offset") or name == "push_gain":
+            if name.endswith("_offset") or name in ("push_gain", "push_per_speed"):
                 nonnegative(name, getattr(self, name))
             else:
                 positive(name, getattr(self, name))
@@ -167,8 +171,14 @@ class FallPatterns:
         t = obs.t
         if -fz > self.lean:
             return self._fault("heavy_lean", t, f"f_z = {fz:.1f} N < -{self.lean:.0f}")
-        if fx > self.push:
-            return self._fault("push_excess", t, f"f_x = {fx:.1f} N > {self.push:.0f}")
+        # the push a steady walk at the measured speed needs (the walker's damping, up to the
+        # learning mode's 80 Ns/m) is not a fall: a forward fall pushes before the walker moves
+        v_x = obs.velocity[0] if obs.velocity else 0.0
+        push = self.push
+        if math.isfinite(v_x) and v_x > 0.0:
+            push = min(push + self.params.push_per_speed * v_x, self.params.push_hard)
+        if fx > push:
+            return self._fault("push_excess", t, f"f_x = {fx:.1f} N > {push:.0f}")
         if fx < -self.pull:
             return self._fault("pull_back", t, f"f_x = {fx:.1f} N < -{self.pull:.0f}")
         if abs(fy) > self.side:

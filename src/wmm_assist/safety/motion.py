@@ -126,7 +126,7 @@ class MotionLimiter:
         lo, hi = self._lo, self._hi
         v = (min(max(d0, lo[0]), hi[0]), min(max(d1, lo[1]), hi[1]), min(max(d2, lo[2]), hi[2]))
         if wheel_map is not None:
-            peak = float(np.max(np.abs(np.asarray(wheel_map, dtype=float) @ v)))
+            peak = float(np.abs(np.asarray(wheel_map, dtype=float) @ v).max())
             wmax = self.limits.wheel_speed_max
             if not math.isfinite(peak):
                 return None

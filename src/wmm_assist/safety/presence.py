@@ -166,4 +166,7 @@ class HandsOffTimeout:
 
 def _huge(*vals: float) -> bool:
     """Beyond any sensor's range (> 1e4 N): not a reading to average (and no overflow)."""
-    return any(abs(v) > 1e4 for v in vals)
+    for v in vals:
+        if abs(v) > 1e4:
+            return True
+    return False

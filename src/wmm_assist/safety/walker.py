@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..core.errors import ParameterError
 from ..core.validation import positive
 from .base import Action, MonitorFault, Observation, parse_vector
@@ -35,7 +37,7 @@ from .input import (
 )
 from .motion import MotionLimiter, PullGovernorParams, WalkerMotionLimits
 from .presence import HandsOffTimeout, HandsOffTimeoutParams, HandsOnDetector, HandsOnParams
-from .stop import BrakeParams, LatchedStop, RegripParams, RegripReset
+from .stop import BrakeParams, LatchedStop, RegripParams, RegripReset, StopState
 from .supervisor import SafeCommand, Supervisor
 
 #: Axia80 range of the walker's wrench (f_x, f_y, f_z, tau_z), N and N m.
@@ -202,7 +204,7 @@ class WalkerSafety:
             sup.trip(MonitorFault("bad_state", "walker_safety", 0.0, Action.STOP, "time"))
             return obs
         sup.observe(obs)
-        if self.params.regrip_reset and self.regrip.update(obs, sup.state.name == "LATCHED"):
+        if self.params.regrip_reset and self.regrip.update(obs, sup.state is StopState.LATCHED):
             self.request_reset(obs.t, "regrip")
             obs.hands_on = False
         return obs
@@ -238,6 +240,8 @@ class WalkerSafety:
 
 
 def _floats(q) -> tuple[float, ...]:
+    if isinstance(q, np.ndarray) and q.ndim == 1 and q.dtype == np.float64:
+        return tuple(q.tolist())  # the same Python floats, without a float() call per entry
     try:
         return tuple(float(v) for v in q)
     except (TypeError, ValueError):

@@ -163,13 +163,22 @@ class SlidingHarmonicFit:
         t2 = tau * tau
         pw = (1.0, tau, t2, t2 * tau, t2 * t2)
         p1, pc, ps, pf = self._p1, self._pc, self._ps, self._pf
-        for k in range(5):
-            p1[k] += ws * pw[k]
-        for k in range(3):
-            q = ws * pw[k]
-            pc[k] += q * c
-            ps[k] += q * s
-            pf[k] += q * f
+        # the loops over k = 0..4 and 0..2 written out (the same operations in the same order)
+        q0, q1, q2 = ws * pw[0], ws * pw[1], ws * pw[2]
+        p1[0] += q0
+        p1[1] += q1
+        p1[2] += q2
+        p1[3] += ws * pw[3]
+        p1[4] += ws * pw[4]
+        pc[0] += q0 * c
+        ps[0] += q0 * s
+        pf[0] += q0 * f
+        pc[1] += q1 * c
+        ps[1] += q1 * s
+        pf[1] += q1 * f
+        pc[2] += q2 * c
+        ps[2] += q2 * s
+        pf[2] += q2 * f
         self._cc += ws * c * c
         self._ss += ws * s * s
         self._cs += ws * c * s
