@@ -81,10 +81,15 @@ def test_dmp_learns_gait_and_reduces_force(dmp):
     sim = walker_dmp.simulate_model(model, walker_dmp.DmpConfig().quick(), out / "sim")
     assert sim.metrics["dmp_force_mean_N"] == pytest.approx(m["dmp_force_mean_N"], rel=1e-9)
     assert (out / "sim" / "metrics.json").exists()
-    # loop analysis: eq 17 near marginal, the velocity reading well damped (informational)
-    assert abs(m["loop_phase_margin_deg"]) < 15.0
-    assert m["loop_alt_phase_margin_deg"] > 45.0
-    assert m["loop_period_s"] == pytest.approx(2 * math.pi / m["loop_pole_imag"])
+    # loop analysis (issue 15): the follow walker has its margin, eq 17 is near marginal
+    assert m["loop_phase_margin_deg"] >= 45.0
+    assert abs(m["loop_paper_phase_margin_deg"]) < 15.0
+    assert m["loop_paper_period_s"] == pytest.approx(2 * math.pi / m["loop_paper_pole_imag"])
+    # honest effort (issue 15) and the follow test
+    assert m["pull_min_N"] >= -10.0 and m["pull_work_fraction"] <= 0.05
+    assert m["power_peak_reduction"] > 0.0 and m["work_reduction"] > 0.0
+    assert m["speed_tracking_error"] <= 0.10
+    assert m["vac_distance_equal_time_m"] > 0.0 and m["equal_time_s"] > 0.0
     assert m["dmp_alt_distance_m"] == pytest.approx(1.2, abs=0.02)
     assert m["dmp_alt_force_reduction"] == pytest.approx(
         1 - m["dmp_alt_force_mean_N"] / m["vac_force_mean_N"]

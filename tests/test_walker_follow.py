@@ -127,3 +127,27 @@ def test_parameters_are_checked():
         FollowerParams(damping=0.0)
     with pytest.raises(ParameterError, match="dt"):
         SpeedFollower().step(0.0, 1.0)
+
+
+def test_phase_sync_reference_lead_picks_the_quadrature():
+    """A push in phase with the ripple's derivative (what a damper-like walker feels when the
+    clone lags) is invisible to the spring detector (lead 0) and drives the clock at lead 90."""
+    from wmm_assist.learning.dmp.phase_sync import PhaseSync, PhaseSyncParams
+
+    T, n = 2.0, 201
+    tg = np.linspace(0.0, T, n)
+    w = 2.0 * math.pi / T
+    m_demo = 0.2 * tg - 0.05 / w * np.cos(w * tg)  # velocity 0.2 + 0.05 sin(w t)
+    rates = {}
+    for lead in (0.0, 90.0):
+        ps = PhaseSync(PhaseSyncParams(acquire=False, reference_lead=lead), T, m_demo)
+        s = u = 0.0
+        for _ in range(400):
+            f = 5.0 + 4.0 * math.cos(w * s)  # ~ the ripple's derivative (cos), not the ripple
+            u, _ = ps.update(0.01, f, s)
+            s = (s + 0.01) % T
+        rates[lead] = u
+    assert abs(rates[0.0]) < 0.02
+    assert abs(rates[90.0]) > 0.2
+    with pytest.raises(ParameterError, match="reference_lead"):
+        PhaseSyncParams(reference_lead=120.0)

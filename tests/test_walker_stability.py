@@ -139,3 +139,20 @@ def test_zero_delay_vac_poles_are_analytic():
     want = np.roots([75.0, 180.0, 300.0])
     got = poles[np.argsort(-poles.real)][:2]
     assert np.allclose(np.sort_complex(got), np.sort_complex(want), rtol=1e-4)
+
+
+def test_sideways_and_yaw_admittances_keep_the_margin():
+    """The follow walker's sideways channel (the same body and arms) and its yaw channel (the
+    arms' rotational stiffness k y^2 and damping c y^2 about the bar centre, y the hand offset
+    of 0.19 m, the heading kinematic: a velocity source) keep >= 45 deg over the prior."""
+    p = FollowerParams()
+    lateral = st.WalkerLoopParams("vac", p.lateral_inertia, p.lateral_damping)
+    yaw = st.WalkerLoopParams("vac", p.yaw_inertia, p.yaw_damping)
+    y = 0.19
+    for h in st.prior_grid():
+        assert st.loop_margins_at(h, lateral)["phase_margin_deg"] >= 45.0
+    for k in (150.0, 250.0, 400.0, 600.0, 800.0):
+        for c in (15.0, 25.0, 40.0, 60.0):
+            h = st.HumanLoopParams(k * y * y, c * y * y, 1e6, 0.5, 0.0)
+            r = st.loop_margins_at(h, yaw)
+            assert r["stable"] and r["phase_margin_deg"] >= 45.0, (k, c, r)

@@ -49,6 +49,8 @@ class FollowerParams:
     follows the user's sideways and yaw intent through these (constant admittances, faster than
     the paper's VAC, so a turn does not build up the side force; margins in
     :mod:`wmm_assist.skills.walker.stability`).
+    sync_lead : the phase synchronisation's reference lead for this path (deg, in [0, 90];
+    :class:`~wmm_assist.learning.dmp.phase_sync.PhaseSyncParams` ``reference_lead``).
     """
 
     inertia: float = 2.0
@@ -63,6 +65,7 @@ class FollowerParams:
     lateral_damping: float = 70.0
     yaw_inertia: float = 1.0
     yaw_damping: float = 6.0
+    sync_lead: float = 45.0
 
     def __post_init__(self):
         for name in ("inertia", "damping", "v_max", "lateral_inertia", "lateral_damping",
@@ -70,6 +73,8 @@ class FollowerParams:
             positive(name, getattr(self, name))
         for name in ("adapt_gain", "force_ref", "ripple_max", "ripple_gain"):
             nonnegative(name, getattr(self, name))
+        if not (0.0 <= self.sync_lead <= 90.0):
+            raise ParameterError("sync_lead", self.sync_lead, "in [0, 90] deg")
         if not (self.yield_factor >= 1.0 and math.isfinite(self.yield_factor)):
             raise ParameterError("yield_factor", self.yield_factor, "a finite number >= 1")
 

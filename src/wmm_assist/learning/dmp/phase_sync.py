@@ -60,6 +60,12 @@ class PhaseSyncParams:
         command does not jump.
     fade : float
         Fade-in of the forcing term after the acquisition, in gait periods (> 0).
+    reference_lead : float
+        Phase lead (deg, in [0, 90]) of the reference the push is correlated with, relative to
+        the ripple: 0 for a spring-like coupling (push ~ the integral of the speed difference,
+        the default), 90 for a damper-like one (push ~ the speed difference: the walker's
+        assist admittance of issue 15's follow path), between for a mix. The minimum of the
+        mean squared gait-band push is where the push is uncorrelated with this reference.
     """
 
     enabled: bool = True
@@ -69,6 +75,7 @@ class PhaseSyncParams:
     window: float = 1.0
     acquire: bool = True
     fade: float = 3.0
+    reference_lead: float = 0.0
 
     def __post_init__(self):
         for name in ("enabled", "acquire"):
@@ -78,6 +85,8 @@ class PhaseSyncParams:
             positive(name, getattr(self, name))
         if not (0.0 < self.max_rate < 1.0):
             raise ParameterError("max_rate", self.max_rate, "in (0, 1)")
+        if not (0.0 <= self.reference_lead <= 90.0):
+            raise ParameterError("reference_lead", self.reference_lead, "in [0, 90] deg")
 
     @classmethod
     def off(cls) -> PhaseSyncParams:
@@ -128,6 +137,10 @@ class PhaseSync:
         else:
             rip_c = rip_s = 0.0
         self.ripple = (rip_c, rip_s)
+        # the detector's reference: the ripple advanced by reference_lead
+        th = math.radians(params.reference_lead)
+        ct, st = math.cos(th), math.sin(th)
+        self._ref = (rip_c * ct + rip_s * st, rip_s * ct - rip_c * st)
         self._rn = math.hypot(rip_c, rip_s)
         self._fit = SlidingHarmonicFit(params.window * self.period)
         self.clear()
@@ -171,7 +184,7 @@ class PhaseSync:
         if amp is None:
             return 0.0, s
         amp_c, amp_s = amp
-        rip_c, rip_s = self.ripple
+        rip_c, rip_s = self._ref
         rn = self._rn
         if not (rn > 0.0 and math.isfinite(amp_c) and math.isfinite(amp_s)):
             return 0.0, s

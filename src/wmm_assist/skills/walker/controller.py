@@ -192,6 +192,13 @@ class WalkerController:
         self.vac_params = vac_params if vac_params is not None else default_vac_params(mode)
         self.vac = WalkerVac(self.vac_params)
         self.model = model
+        opts = dmp_options if isinstance(dmp_options, WalkerDmpOptions) else None
+        if mode == "dmp" and opts is not None and opts.xf_path == "follow":
+            from dataclasses import replace as _replace
+
+            dp = dmp_params or CoopDmpParams()
+            lead = opts.follower.sync_lead
+            dmp_params = _replace(dp, phase_sync=_replace(dp.phase_sync, reference_lead=lead))
         self.dmp = CooperativeDmp(model, dmp_params) if mode == "dmp" else None
         self.dmp_options = dmp_options if dmp_options is not None else WalkerDmpOptions()
         if not isinstance(self.dmp_options, WalkerDmpOptions):
