@@ -20,9 +20,7 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "wmm_assist"
 LOWER = ("core", "robot", "control", "safety", "learning", "skills", "runtime")
 HIGHER = ("sim", "backends", "experiments", "study", "report", "cli")
 #: modules allowed past MAX_LINES, and why (one concept that reads best whole)
-LONG_OK: dict[str, str] = {
-    "wmm_assist.skills.walker.controller": "being split (issue 15 work in progress)",
-}
+LONG_OK: dict[str, str] = {}
 MAX_LINES = 420
 
 

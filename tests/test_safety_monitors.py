@@ -320,3 +320,26 @@ def test_push_of_a_fast_steady_walk_is_not_a_fall():
     assert m.check(hard).code == "push_excess"
     backwards = Observation(t=1.0, wrench=(46.0, 0.0, -10.0, 0.0), velocity=(-0.6, 0.0, 0.0))
     assert m.check(backwards).code == "push_excess"
+
+
+def test_a_steady_heavy_support_load_is_not_a_fall_but_a_stumble_on_it_is():
+    m = FallPatterns()
+    dt = 0.01
+    # 38 N of steady support with a +-6 N gait swing for 10 s: no fault
+    for k in range(1000):
+        t = k * dt
+        fz = -(38.0 + 6.0 * math.sin(2 * math.pi * t / 1.2))
+        assert m.check(Observation(t=t, wrench=(10.0, 0.0, fz, 0.0))) is None, t
+    # a stumble: the load rises by 25 N within 0.2 s -> heavy lean before it ends
+    hits = []
+    for k in range(1000, 1030):
+        t = k * dt
+        fz = -(38.0 + min(25.0, 25.0 * (t - 10.0) / 0.2))
+        hits.append(m.check(Observation(t=t, wrench=(10.0, 0.0, fz, 0.0))))
+    codes = [h.code for h in hits if h is not None]
+    assert codes and codes[0] == "heavy_lean"
+    # the hard limit stays whatever the average
+    m2 = FallPatterns()
+    for k in range(2000):
+        m2.check(Observation(t=k * dt, wrench=(0.0, 0.0, -55.0, 0.0)))
+    assert m2.check(Observation(t=20.0, wrench=(0.0, 0.0, -61.0, 0.0))).code == "heavy_lean"

@@ -3,7 +3,10 @@
 :class:`FallPatterns` raises ``EMERGENCY`` faults (walker wrench order ``f_x, f_y, f_z,
 tau_z``, base frame, applied to the robot, z up):
 
-- ``heavy_lean``: ``-f_z > lean`` (the paper's f_z rule: a stumble presses down);
+- ``heavy_lean``: ``-f_z > lean`` (the paper's f_z rule: a stumble presses down), where
+  ``lean`` is also at least the support load averaged over ``lean_tau`` s plus ``lean_offset``
+  (a user who leans 38 N on the handles all the time is not falling; a stumble raises the load
+  within a fraction of a second);
 - ``push_excess``: ``f_x > push`` (the paper's f_x rule: a fall forward onto the walker, or
   an impossible push such as 499 N);
 - ``pull_back``: ``f_x < -pull`` (falling backwards while holding on);
@@ -102,6 +105,7 @@ class FallParams:
     push_gain: float = 1.5
     push_offset: float = 10.0
     push_per_speed: float = 80.0
+    lean_tau: float = 3.0
     pull_floor: float = 25.0
     pull_hard: float = 40.0
     pull_offset: float = 15.0
@@ -162,6 +166,8 @@ class FallPatterns:
 
     def reset(self) -> None:
         self._loaded_t = -math.inf  # last time the load was >= load_loss_from
+        self._load_avg = math.nan  # slow average of the support load (N), see check()
+        self._avg_t = math.nan
 
     def check(self, obs: Observation) -> MonitorFault | None:
         w = obs.wrench
@@ -169,8 +175,22 @@ class FallPatterns:
             return None  # no pattern in data the sensor itself disowns (range monitor stops)
         fx, fy, fz = w[0], w[1], w[2]
         t = obs.t
-        if -fz > self.lean:
-            return self._fault("heavy_lean", t, f"f_z = {fz:.1f} N < -{self.lean:.0f}")
+        # a user's steady support load is not a fall: the lean threshold sits lean_offset above
+        # the load averaged over lean_tau s (a stumble presses down within a fraction of that),
+        # never below the floor or the user's learned threshold, never above the hard limit
+        p = self.params
+        load = -fz
+        if math.isnan(self._load_avg):  # the first sample: its load, unless it is already a fall
+            self._load_avg, self._avg_t = (max(load, 0.0) if load <= self.lean else 0.0), t
+        elif not t > self._avg_t:
+            pass
+        else:
+            a = min((t - self._avg_t) / p.lean_tau, 1.0)
+            self._load_avg += a * (max(load, 0.0) - self._load_avg)
+            self._avg_t = t
+        lean = min(max(self.lean, self._load_avg + p.lean_offset), p.lean_hard)
+        if load > lean:
+            return self._fault("heavy_lean", t, f"f_z = {fz:.1f} N < -{lean:.0f}")
         # the push a steady walk at the measured speed needs (the walker's damping, up to the
         # learning mode's 80 Ns/m) is not a fall: a forward fall pushes before the walker moves
         v_x = obs.velocity[0] if obs.velocity else 0.0
@@ -183,8 +203,6 @@ class FallPatterns:
             return self._fault("pull_back", t, f"f_x = {fx:.1f} N < -{self.pull:.0f}")
         if abs(fy) > self.side:
             return self._fault("side_push", t, f"|f_y| = {abs(fy):.1f} N > {self.side:.0f}")
-        p = self.params
-        load = -fz
         if load >= p.load_loss_from:
             self._loaded_t = t
         elif load < p.load_loss_to and t - self._loaded_t <= p.load_loss_time:

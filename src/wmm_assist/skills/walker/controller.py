@@ -39,108 +39,42 @@ without G_xz, G_yz), ``"learning"`` (learning-phase admittance Lambda = 40, Upsi
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from ...control.walker_vac import VacAxis, WalkerVac, WalkerVacParams
-from ...core.errors import ParameterError, RecordingError
+from ...core.errors import ParameterError
 from ...core.types import Command, RobotState
 from ...core.validation import positive
-from ...io.recording import Recording
-from ...io.schema import validate_recording
 from ...learning.dmp.cooperative import CoopDmpParams, CooperativeDmp
-from ...learning.dmp.follower import FollowerParams, SpeedFollower
-from ...learning.dmp.gait import GaitParams, learn_gait
+from ...learning.dmp.follower import SpeedFollower
 from ...learning.dmp.gait_model import GaitModel
+from ...robot.base_ik import BaseOnlyIK
 from ...robot.model import WmmModel
-from ...robot.pinv import WeightedPinv, base_only_weights
-from ...safety.base import Action, MonitorFault
 from ...safety.falls import UserProfile
 from ...safety.limits import EMERGENCY_DECEL
-from ...safety.stop import StopState
 from ...safety.supervisor import FAULT_CODES
 from ...safety.walker import WalkerSafety, WalkerSafetyParams
-
-MODES = ("vac", "conventional", "learning", "dmp")
-#: Planar rows of the 6-row WMM Jacobian: linear x, linear y, angular z.
-PLANAR_ROWS = (0, 1, 5)
-#: ``guard_mode`` log codes: 0 running (or soft start), 1 braking, 2 stopped (latched).
-MODE_CODES = {
-    StopState.RUNNING: 0.0,
-    StopState.RESUMING: 0.0,
-    StopState.BRAKING: 1.0,
-    StopState.LATCHED: 2.0,
-}
-_MODE_NAMES = {0.0: "running", 1.0: "stopping", 2.0: "stopped"}
-#: Where the VAC's ``xdot_f`` enters the cooperative DMP (see :class:`WalkerDmpOptions`).
-XF_PATHS = ("follow", "attractor", "velocity")
-_ZERO4 = (0.0, 0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class WalkerDmpOptions:
-    """How the walker runs the cooperative DMP (mode ``"dmp"``).
-
-    Parameters
-    ----------
-    emergency_brake : bool
-        ``True`` (default): an emergency stops the walker along the safety layer's brake
-        profile. ``False``: the DMP's barrier of eq 18 alone (the paper's Algorithm 2 as
-        printed; use with ``WalkerSafetyParams(falls_check=False)``, module docstring).
-    emergency_decel : float
-        Kept for compatibility: the brake's deceleration is the safety layer's
-        (``WalkerSafetyParams.brake.decel_linear``, default :data:`EMERGENCY_DECEL`); a value
-        here overrides it for this controller (> 0 m/s^2).
-    anchor_on_release : bool
-        When contact is lost (``Delta1`` falls without an emergency) re-anchor the DMP at its
-        position, ``g = m`` and ``n = 0``, so the walker does not close the tracking error
-        ``g - m`` after the user lets go (default ``True``: the paper's stated intent, "the
-        walker would not be activated if no force was detected"). ``False``: Algorithm 2 step 5
-        literally (``g_dot = 0``, g kept), the walker travels on by the tracking error.
-    xf_path : {"follow", "attractor", "velocity"}
-        ``"follow"`` (issue 15; the default of the experiments and studies, ``DmpConfig``):
-        the user leads; the forward command is
-        :class:`~wmm_assist.learning.dmp.follower.SpeedFollower`'s (an assist admittance, the
-        online estimate of the user's speed and the DMP's phase-synchronised gait ripple scaled
-        to it; stable with margin for the population, :mod:`.stability`). ``"attractor"``
-        (eq 17 as printed; this class's default, kept for compatibility: its loop has almost no
-        margin and it drives on a lean without a push): ``g_dot = m_dot_ave + xdot_f``.
-        ``"velocity"`` (opt-in reading of Fig 8): the DMP follows ``g_dot = m_dot_ave`` and
-        ``xdot_f`` is added to its command while ``Delta1 = 1``.
-    follower : FollowerParams
-        Parameters of the ``"follow"`` path.
-    """
-
-    emergency_brake: bool = True
-    emergency_decel: float = EMERGENCY_DECEL
-    anchor_on_release: bool = True
-    xf_path: str = "attractor"
-    follower: FollowerParams = field(default_factory=FollowerParams)
-
-    def __post_init__(self):
-        positive("emergency_decel", self.emergency_decel)
-        for name in ("emergency_brake", "anchor_on_release"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(name, getattr(self, name), "True or False")
-        if self.xf_path not in XF_PATHS:
-            raise ParameterError("xf_path", self.xf_path, f"one of {list(XF_PATHS)}")
-        if not isinstance(self.follower, FollowerParams):
-            raise ParameterError("follower", self.follower, "a FollowerParams")
+from .dmp_mode import DmpModeSteps
+from .learner import (
+    MODEL_CLASS,
+    _gait_peak_speed,
+    learn_from_recordings,
+    learn_user_profile,
+    load_model,
+)
+from .options import (
+    _MODE_NAMES,
+    _ZERO4,
+    MODE_CODES,
+    MODES,
+    XF_PATHS,
+    WalkerDmpOptions,
+    default_vac_params,
+)
 
 
-def default_vac_params(mode: str) -> WalkerVacParams:
-    """The VAC each mode uses by default (Sec. 7.2)."""
-    if mode == "conventional":
-        return WalkerVacParams.conventional()
-    if mode == "learning":
-        return WalkerVacParams.learning_phase()
-    return WalkerVacParams.paper()
-
-
-class WalkerController:
+class WalkerController(DmpModeSteps):
     """The walker task as a controller: ``reset()``, ``step(dt, state) -> Command``.
 
     Parameters
@@ -228,7 +162,7 @@ class WalkerController:
                 )
             )
         self.robot_model = robot_model or WmmModel(end_effector="walker")
-        self._pinv = WeightedPinv(base_only_weights())
+        self._base_ik = BaseOnlyIK(self.robot_model, "tool")
         self._v_peak = _gait_peak_speed(model) if mode == "dmp" else math.inf
         self.events: list[tuple[float, str, str]] = []
         self.reset()
@@ -394,24 +328,22 @@ class WalkerController:
         return (c * vwx + s * vwy, -s * vwx + c * vwy, wz)
 
     def _update_wheel_map(self, q: np.ndarray) -> None:
-        """``M`` (4, 3): base-frame twist of the handle -> wheel rates (eq 2, this state)."""
+        """``M`` (4, 3): base-frame twist of the handle -> wheel rates (eq 2 with the base-only
+        weighting, in closed form: :class:`~wmm_assist.robot.base_ik.BaseOnlyIK`)."""
         try:
-            J = self.robot_model.jacobian(q, "tool")[PLANAR_ROWS, :]
-            P = self._pinv.pinv(J)[:4]
-        except (ParameterError, ValueError, np.linalg.LinAlgError):
+            M = self._base_ik.wheel_map(q)
+        except ParameterError:
             return
-        if not np.all(np.isfinite(P)):
+        if not np.isfinite(M).all():
             return
-        c, s = math.cos(float(q[2])), math.sin(float(q[2]))
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self._M = P @ R
+        self._M = M
 
     def _wheels(self, v) -> np.ndarray:
         """Wheel rates (4,) rad/s for the base-frame handle twist ``v`` (zero without a map)."""
         if self._M is None:
             return np.zeros(4)
         wheels = self._M @ np.asarray(v, dtype=float)
-        if not np.all(np.isfinite(wheels)):  # unreachable for a finite map; never send NaN
+        if not np.isfinite(wheels).all():  # unreachable for a finite map; never send NaN
             wheels[:] = 0.0
         return wheels
 
@@ -440,204 +372,7 @@ class WalkerController:
             self._last_mode = mode
 
     # -- the cooperative DMP -------------------------------------------------------------------
-    def _dmp_step(self, dt: float, t: float, q, vx: float, obs) -> float:
-        dmp = self.dmp
-        if self._dmp_anchor:
-            dmp.reset(self.progress(q))
-            self._dmp_anchor = False
-            if self._last_delta2:
-                self.events.append((t, "dmp:released", "safety reset"))
-            self._last_delta2 = 0
-            self._last_delta1 = 0
-        opt = self.dmp_options
-        if self.follower is not None:
-            return self._follow_step(dt, t, obs)
-        feed = opt.xf_path == "velocity"
-        w = obs.wrench
-        own_falls = not self.safety.params.falls_check
-        # soft resume: after a reset the attractor's speed (eq 17) rises with the soft start,
-        # g_dot = k_g m_dot_ave + k_f xdot_f: the learned gait speed within one second (the walker
-        # walks off with the user, no long lag), the user's part over the whole soft start (the
-        # push that built up while the walker stood still must not wind the attractor up)
-        k_f, k_g = self._soft_coupling(t)
-        x_in = 0.0 if feed else vx
-        if k_f < 1.0 or k_g < 1.0:
-            x_in = k_f * x_in - (1.0 - k_g) * dmp.model.m_dot_ave
-        out = dmp.step(
-            dt,
-            x_in,
-            w[0],
-            w[2],
-            contact=bool(obs.hands_on),
-            emergency=None if own_falls else False,
-        )
-        self._dmp_events(t, out)
-        if opt.anchor_on_release and self._last_delta1 and not out.delta1 and not out.delta2:
-            # contact lost (not an emergency): re-anchor as on emergency release, g = m, n = 0
-            dmp.g = dmp.m
-            dmp.n = 0.0
-            out = out._replace(g=dmp.m, m_dot=0.0)
-        self._last_delta1 = out.delta1
-        self._dmp_signals(out)
-        v = out.m_dot if math.isfinite(out.m_dot) else 0.0
-        if feed and out.delta1:
-            v += vx  # "velocity" reading: the user's part added to the DMP's command
-        return v
 
-    def _soft_coupling(self, t: float) -> tuple[float, float]:
-        """``(k_f, k_g)``: 1 in normal running; after a reset ``k_f`` rises linearly from 0 to
-        1 over the soft-start time and ``k_g`` over its first second."""
-        lim = self.safety.supervisor.limiter
-        if t >= lim.soft_until:
-            return 1.0, 1.0
-        T = self.safety.params.limits.soft_time
-        since = T - (lim.soft_until - t)
-        return min(1.0, max(0.0, since / T)), min(1.0, max(0.0, since / min(1.0, T)))
-
-    def _follow_step(self, dt: float, t: float, obs) -> float:
-        """``xf_path="follow"``: the DMP runs at its learned speed (``g_dot = m_dot_ave``) as
-        the phase-synchronised gait-ripple generator; the follower gives the command."""
-        dmp, fol, sig = self.dmp, self.follower, self._sig
-        w = obs.wrench
-        own_falls = not self.safety.params.falls_check
-        out = dmp.step(
-            dt, 0.0, w[0], w[2], contact=bool(obs.hands_on),
-            emergency=None if own_falls else False,
-        )  # fmt: skip
-        self._dmp_events(t, out)
-        if self._last_delta1 and not out.delta1:
-            fol.release()  # contact lost: the walker must not travel on
-        self._last_delta1 = out.delta1
-        self._dmp_signals(out)
-        v_ave = dmp.model.m_dot_ave
-        ripple = out.m_dot - v_ave if out.delta1 and math.isfinite(out.m_dot) else 0.0
-        f = w[0] if (obs.hands_on and out.delta1) else 0.0
-        v = fol.step(dt, f, ripple, v_ave)
-        if out.delta1:
-            fol.observe_clock(dt, 1.0 + out.sync_rate)
-        if out.delta2:
-            v = 0.0
-        sig["follow_v_hat"], sig["follow_u"], sig["follow_period"] = fol.v_hat, fol.u, fol.period
-        return v
-
-    def _dmp_stopped(self, dt: float, t: float, q, ok_q: bool) -> None:
-        """While the safety layer is stopped: the DMP holds its emergency (Delta2 = 1, eq 18
-        barrier) if the stop is an emergency; it restarts from the measured position on reset."""
-        dmp = self.dmp
-        if dmp is None:
-            return
-        if self.follower is not None:
-            self.follower.reset()  # a stop forgets the speed: the resume starts from rest
-        sig = self._sig
-        if self.safety.supervisor.latch.emergency and ok_q and not self._dmp_anchor:
-            out = dmp.step(dt, 0.0, 0.0, 0.0, contact=False, emergency=True)
-            self._dmp_events(t, out)
-            self._dmp_signals(out)
-            return
-        self._dmp_anchor = True
-        self._last_delta1 = 0
-        sig["dmp_m"] = self.progress(q) if ok_q else math.nan
-        sig["dmp_delta1"] = 0.0
-        sig["dmp_delta2"] = 1.0 if self.safety.supervisor.latch.emergency else 0.0
-        sig["dmp_barrier"] = 0.0
-
-    def _dmp_events(self, t: float, out) -> None:
-        if out.delta2 != self._last_delta2:
-            name = "dmp:emergency" if out.delta2 else "dmp:released"
-            self.events.append((t, name, out.reason))
-            self._last_delta2 = out.delta2
-            if out.delta2 and self.dmp_options.emergency_brake and self.safety.running:
-                # the DMP's own rule fired (fall patterns off): the same latched brake
-                fault = MonitorFault("dmp_emergency", "cooperative_dmp", t, Action.EMERGENCY,
-                                     out.reason or "Delta2")  # fmt: skip
-                self.safety.supervisor.trip(fault)
-
-    def _dmp_signals(self, out) -> None:
-        sig = self._sig
-        sig["dmp_m"] = out.m
-        sig["dmp_m_dot"] = out.m_dot
-        sig["dmp_g"] = out.g
-        sig["dmp_kappa"] = out.kappa
-        sig["dmp_delta1"] = float(out.delta1)
-        sig["dmp_delta2"] = float(out.delta2)
-        sig["dmp_barrier"] = out.barrier
-        sig["dmp_gait_s"] = out.gait_s
-        sig["dmp_sync_rate"] = out.sync_rate
-
-
-def _gait_peak_speed(model: GaitModel) -> float:
-    """The learned gait's peak forward speed (m/s): the largest speed of one demonstrated gait
-    (``m_demo`` over ``T_demo``), at least ``m_dot_ave``."""
-    md = np.asarray(model.m_demo, dtype=float)
-    v = float(model.m_dot_ave)
-    if md.size >= 3 and model.t_demo > 0.0:
-        vd = np.gradient(md, np.linspace(0.0, model.t_demo, md.size))
-        if np.all(np.isfinite(vd)):
-            v = max(v, float(np.max(vd)))
-    return v if math.isfinite(v) and v > 0.0 else math.inf
-
-
-def learn_user_profile(recordings) -> UserProfile:
-    """The user's normal handle forces (:class:`~wmm_assist.safety.falls.UserProfile`) from
-    learning-walk recordings (Recordings or paths with ``fx``, ``fz`` and optionally ``fy``
-    columns, base frame, N); samples with ``-fz >= 5 N`` or ``|fx| >= 5 N`` count as hands on."""
-    if isinstance(recordings, Recording | str | Path):
-        items: Sequence = [recordings]
-    else:
-        items = list(recordings)
-    if not items:
-        raise RecordingError("no recordings given to learn the user's profile from")
-    fx, fy, fz = [], [], []
-    for item in items:
-        rec = item if isinstance(item, Recording) else Recording.load(item)
-        rec = validate_recording(rec, kind="walker", purpose="to learn the user's profile")
-        x = np.asarray(rec["fx"], dtype=float)
-        z = np.asarray(rec["fz"], dtype=float)
-        y = np.asarray(rec["fy"], dtype=float) if "fy" in rec else np.zeros_like(x)
-        fx.append(x)
-        fy.append(y)
-        fz.append(z)
-    fx_a, fy_a, fz_a = (np.concatenate(v) for v in (fx, fy, fz))
-    on = (-fz_a >= 5.0) | (np.abs(fx_a) >= 5.0)
-    return UserProfile.from_walks(fx_a, fy_a, fz_a, on)
-
-
-def learn_from_recordings(
-    recordings: Recording | str | Path | Iterable[Recording | str | Path],
-    params: GaitParams | None = None,
-) -> GaitModel:
-    """Algorithm 1 from learning-phase recordings (Recordings or CSV/Parquet paths).
-
-    Each recording is validated as a walker recording (``t``, ``base_x`` or ``tool_x``, ``fx``,
-    ``fz`` present and finite, ``t`` increasing) and passed to
-    :func:`~wmm_assist.learning.dmp.gait.learn_gait`.
-
-    Raises
-    ------
-    RecordingError
-        No recordings, or one that fails validation.
-    LearningError
-        Too few gaits found.
-    """
-    if isinstance(recordings, Recording | str | Path):
-        items: Sequence = [recordings]
-    else:
-        items = list(recordings)
-    if not items:
-        raise RecordingError("no recordings given to learn the walker gait from")
-    recs = []
-    for item in items:
-        rec = item if isinstance(item, Recording) else Recording.load(item)
-        recs.append(validate_recording(rec, kind="walker", purpose="to learn the walker gait"))
-    return learn_gait(recs, params)
-
-
-def load_model(path: str | Path) -> GaitModel:
-    """Read a gait model written by :meth:`GaitModel.save` (``wmm-assist sim walker``)."""
-    return GaitModel.load(path)
-
-
-MODEL_CLASS = GaitModel
 
 __all__ = [
     "MODEL_CLASS",
