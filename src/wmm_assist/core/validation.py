@@ -88,3 +88,17 @@ def _real(name: str, value) -> float:
     if not math.isfinite(v):
         raise ParameterError(name, value, "a finite number")
     return v
+
+
+def positive_tuple(name: str, value) -> tuple[float, ...]:
+    """``value`` as a non-empty tuple of finite numbers > 0, or a :class:`ParameterError`
+    naming ``name`` (and the index of a bad entry)."""
+    try:
+        vals = tuple(float(v) for v in value)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(name, value, "a sequence of finite numbers > 0") from exc
+    if not vals:
+        raise ParameterError(name, value, "at least one entry")
+    for i, v in enumerate(vals):
+        positive(f"{name}[{i}]", v)
+    return vals

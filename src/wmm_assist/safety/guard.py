@@ -27,7 +27,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ..core.errors import ParameterError
-from ..core.validation import nonnegative, positive, positive_int
+from ..core.validation import nonnegative, positive, positive_int, positive_tuple
 
 #: Axia80-ZC22 calibrated range (fx, fy, fz, tx, ty, tz): +-500 N, +-500 N, +-900 N, +-20 N m.
 AXIA80_RANGE = (500.0, 500.0, 900.0, 20.0, 20.0, 20.0)
@@ -116,7 +116,7 @@ class SafetyLimits:
 
     def __post_init__(self):
         for name in ("sensor_range", "velocity_max", "accel_max"):
-            vals = _positive_tuple(f"SafetyLimits.{name}", getattr(self, name))
+            vals = positive_tuple(f"SafetyLimits.{name}", getattr(self, name))
             object.__setattr__(self, name, vals)
         if len(self.accel_max) != len(self.velocity_max):
             raise ParameterError(
@@ -371,15 +371,3 @@ _OK = Fault.NONE
 _RUNNING = Mode.RUNNING
 _CMD = GuardedCommand
 _new_command = tuple.__new__
-
-
-def _positive_tuple(name: str, value) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in value)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, value, "a sequence of finite numbers > 0") from exc
-    if not vals:
-        raise ParameterError(name, value, "at least one entry")
-    for i, v in enumerate(vals):
-        positive(f"{name}[{i}]", v)
-    return vals

@@ -20,20 +20,8 @@ from collections import deque
 from dataclasses import dataclass
 
 from ..core.errors import ParameterError
-from ..core.validation import in_range, nonnegative, positive
+from ..core.validation import in_range, nonnegative, positive, positive_tuple
 from .base import Action, MonitorFault, Observation, all_finite
-
-
-def _positive_tuple(name: str, value) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in value)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, value, "a sequence of finite numbers > 0") from exc
-    if not vals:
-        raise ParameterError(name, value, "at least one entry")
-    for i, v in enumerate(vals):
-        positive(f"{name}[{i}]", v)
-    return vals
 
 
 class SampleValidity:
@@ -67,7 +55,7 @@ class SensorRangeParams:
     margin: float = 0.95
 
     def __post_init__(self):
-        object.__setattr__(self, "range", _positive_tuple("range", self.range))
+        object.__setattr__(self, "range", positive_tuple("range", self.range))
         in_range("margin", self.margin, 0.0, 1.0, low_open=True)
 
 
