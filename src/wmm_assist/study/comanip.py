@@ -95,7 +95,7 @@ def _save(ctx: PersonContext, name: str, rec) -> None:
 def _run_person(setup, pair, ctx: PersonContext):
     from ..backends.sim.runner import Contact, Simulation
     from ..experiments.comanip.metrics import reproduction_metrics, split_errors
-    from ..experiments.comanip.scenario import _rig
+    from ..experiments.comanip.scenario import _rig, log_step_truth
     from ..sim.people.cocarrier import CoCarrier
     from ..sim.people.comanip_plan import TaskPlan
     from ..sim.people.demonstrator import Demonstrator
@@ -119,13 +119,15 @@ def _run_person(setup, pair, ctx: PersonContext):
         demo.reset(seed)
         rec = sim.run(ComanipController(model), demo.plan_.duration + setup.demo_tail, q0,
                       seed=seed, metadata={"phase": "demonstration", "mass": mass})  # fmt: skip
+        log_step_truth(rec, demo.plan_)  # the truth: the tool's own motion (docs/equations.md)
         _save(ctx, f"demo_{k + 1}", rec)
         demos.append(rec)
         plans.append(demo.plan_)
     splits = [split_demonstration(r) for r in demos]
+    truths = [r.metadata["step_truth_s"] for r in demos]
     yield {
         "scenario": "demonstrations",
-        "step_boundary_error_s": split_errors(splits, plans)["max_s"],
+        "step_boundary_error_s": split_errors(splits, truths)["max_s"],
         "demo_duration_mean_s": float(np.mean([p.duration for p in plans])),
     }
     from ..experiments.comanip.run import learn_params
