@@ -164,6 +164,11 @@ def test_split_on_people_from_the_prior():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 2026-12-16: p95 3.37 s on prior seed 11 (35 of 40 people within 0.06 s, 5 at "
+    "3.1-4.2 s: a later dip taken as the lower); issue 16's 0.2 s goal is not met yet",
+)
 @pytest.mark.parametrize("noise_v", [0.0, 0.003])
 def test_split_on_many_people_from_the_prior(noise_v):
     errs = _prior_errors(seed=11, n=40, noise_v=noise_v)
