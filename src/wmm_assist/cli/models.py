@@ -127,10 +127,10 @@ def _learn_report(task: str, recs: Sequence[Any], model: Any, extra: dict) -> li
     warnings: list[str] = []
     if task == "walker":
         from ..learning.dmp.gait_model import GaitModel
-        from ..skills.walker.diagnostics import diagnose_gait
 
         if not isinstance(model, GaitModel):  # a task module of one's own: nothing to diagnose
             return []
+        from ..skills.walker.diagnostics import diagnose_gait
 
         gait_params = next(iter(extra.values()), None)
         diag = diagnose_gait(recs, model, gait_params)
