@@ -179,6 +179,12 @@ def float64_array_pair(draw):
     )
 
 
+@st.composite
+def clock_pair(draw):
+    t, rt = draw(time_pair())
+    return M.Clock(clock=t), _rb("rosgraph_msgs/msg/Clock", clock=rt)
+
+
 PAIRS = {
     "builtin_interfaces/msg/Time": time_pair(),
     "std_msgs/msg/Header": header_pair(),
@@ -196,6 +202,7 @@ PAIRS = {
     "std_msgs/msg/MultiArrayDimension": dim_pair(),
     "std_msgs/msg/MultiArrayLayout": layout_pair(),
     "std_msgs/msg/Float64MultiArray": float64_array_pair(),
+    "rosgraph_msgs/msg/Clock": clock_pair(),
 }
 
 
@@ -291,6 +298,13 @@ def test_known_bytes_of_a_joint_state():
         + struct.pack("<I", 0)
     )
     assert encode(msg) == expected
+
+
+def test_known_bytes_of_a_clock():
+    """/clock: header, then sec (int32) and nanosec (uint32), nothing else."""
+    msg = convert.clock(12.5)
+    assert encode(msg) == CDR_LE_HEADER + struct.pack("<iI", 12, 500_000_000)
+    assert convert.from_time(decode(M.Clock, encode(msg)).clock) == 12.5
 
 
 def test_decode_refuses_a_non_cdr_header():

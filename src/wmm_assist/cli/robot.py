@@ -19,6 +19,11 @@ with the gait model of ``--model`` and the walker-dmp experiment's VAC, DMP and 
 ``comanip`` is :class:`~wmm_assist.skills.comanip.ComanipController` reproducing the skill of
 ``--model`` (the comanip experiment's parameters and targets).
 
+Simulated time (``--use-sim-time`` or ``[ros2] use_sim_time = true``, against ``sim serve
+--lockstep``): the robot's time is ``/clock``, the tare reads one sample per clock tick, and the
+loop answers every tick once (:func:`run_realtime` with ``next_state``); ``--duration`` is then
+simulated seconds (``duration * rate`` ticks) and ``--rate`` must be the served tick rate.
+
 Exit codes: 0 done, 130 SIGINT, 143 SIGTERM, 3 repeated missed deadlines, 6 tare refused,
 9 robot not found.
 """
@@ -106,6 +111,7 @@ def run_robot(
     tare_s: float | None = None,
     wait_s: float = 30.0,
     force: bool = False,
+    use_sim_time: bool | None = None,
 ) -> int:
     """The ``robot`` command as a function; returns the exit code (see the module docstring)."""
     from dataclasses import replace
@@ -122,6 +128,8 @@ def run_robot(
     data = load_tables(config)
     _check_tables(data, ("ros2", "tare", "serve", "scenario"))  # one file for both sides
     ros2 = ros2_settings(data, domain_id)
+    if use_sim_time is not None:
+        ros2 = replace(ros2, use_sim_time=bool(use_sim_time))
     tp = from_mapping(TareParams, data.get("tare", {}), "tare")
     if tare_s is not None:
         try:
@@ -152,12 +160,16 @@ def run_robot(
     from ..runtime.tare import TaredRobot, tare
 
     robot = Ros2Robot(ros2, wmm)
+    sim_time = robot.use_sim_time
     try:
         ok = robot.wait_until_ready(wait_s)
         if ok:
             deadline = time.monotonic() + wait_s
             while robot.read().wrench is None and time.monotonic() < deadline:
-                time.sleep(0.01)
+                if not sim_time:
+                    time.sleep(0.01)
+                elif robot.wait_for_tick(0.1):  # lock step: answer (hold still) until a sample
+                    robot.stop()
         if not ok or robot.read().wrench is None:
             tp_ = ros2.topics
             raise RobotUnavailableError(
@@ -166,7 +178,7 @@ def run_robot(
                 f"{robot.matched()})"
             )
         _say(f"tare: hands off, the robot still, {tp.duration_s:g} s of F/T samples")
-        result = tare(robot, tp, end_effector=ee)
+        result = tare(robot, tp, end_effector=ee, wait=robot.wait_for_tick if sim_time else None)
         _write_json(out / "tare.json", result.as_dict())
         _say(result.summary())
         stop_when = None
@@ -178,9 +190,10 @@ def run_robot(
 
         summary = run_realtime(
             TaredRobot(robot, result), controller, rate, duration, out / "log.parquet",
-            stop_when=stop_when,
+            stop_when=stop_when, next_state=robot.wait_for_tick if sim_time else None,
             metadata={"task": task, "model": str(model_path), "domain_id": ros2.domain_id,
-                      "tare_bias": result.bias.tolist(), "loopback": loopback},
+                      "tare_bias": result.bias.tolist(), "loopback": loopback,
+                      "use_sim_time": sim_time},
         )  # fmt: skip
         _write_json(out / "runtime.json", summary.as_dict())
         return summary.exit_code
@@ -217,6 +230,14 @@ _TARE = Annotated[
 ]
 _WAIT = Annotated[float, typer.Option("--wait", help="Seconds to wait for the robot's topics.")]
 _FORCE = Annotated[bool, typer.Option("--force", help="Write into a non-empty --out.")]
+_SIM_TIME = Annotated[
+    bool | None,
+    typer.Option(
+        "--use-sim-time/--wall-clock",
+        help="Follow /clock in lock step with `sim serve --lockstep` (default: the config's "
+        "ros2.use_sim_time, else the wall clock).",
+    ),
+]
 
 
 @robot_app.command("walker")
@@ -234,11 +255,13 @@ def robot_walker(
     tare_s: _TARE = None,
     wait: _WAIT = 30.0,
     force: _FORCE = False,
+    use_sim_time: _SIM_TIME = None,
 ) -> None:
     """The smart walker (cooperative DMP on the VAC) with a learned gait model."""
     code = run_robot(
         "walker", model, out, config=config, duration=duration, rate=rate, distance=distance,
         loopback=loopback, domain_id=domain_id, tare_s=tare_s, wait_s=wait, force=force,
+        use_sim_time=use_sim_time,
     )  # fmt: skip
     if code:
         raise typer.Exit(code)
@@ -256,11 +279,13 @@ def robot_comanip(
     tare_s: _TARE = None,
     wait: _WAIT = 30.0,
     force: _FORCE = False,
+    use_sim_time: _SIM_TIME = None,
 ) -> None:
     """Co-manipulation (GMR, springs, admittance, null-space IK) with a learned skill."""
     code = run_robot(
         "comanip", model, out, config=config, duration=duration, rate=rate,
         loopback=loopback, domain_id=domain_id, tare_s=tare_s, wait_s=wait, force=force,
+        use_sim_time=use_sim_time,
     )  # fmt: skip
     if code:
         raise typer.Exit(code)

@@ -1,7 +1,9 @@
 """``wmm-assist sim serve``: the MuJoCo simulator served as a ROS 2 robot, with its people.
 
-The served robot speaks the topics of :mod:`wmm_assist.backends.ros2` (see docs/hardware.md),
-steps in real time and obeys the command watchdog (50 ms). Scenarios:
+The served robot speaks the topics of :mod:`wmm_assist.backends.ros2` (see docs/hardware.md)
+and ``/clock``, steps in real time (or, with ``--lockstep``, one 10 ms tick per command of a
+controller in simulated time) and obeys the command watchdog (50 ms). Scenarios (built in
+:mod:`.serve_scenes`):
 
 - ``walker`` (default): the walker lab of the walker experiments
   (:class:`~wmm_assist.experiments.walker_lab.WalkerLab`: walker scene, arm pose
@@ -11,6 +13,10 @@ steps in real time and obeys the command watchdog (50 ms). Scenarios:
   walks from then on as the in-process experiment's user walks from t = 0 (people at 100 Hz,
   force split over both handles), so that a controller has time to tare the F/T sensor hands
   off before;
+- ``comanip``: the co-manipulation experiment's reproduction scene (the object of
+  ``scenario.mass`` kg, default 1, the co-carrier at its far end); the object rests on a support
+  until the robot first moves (at or after ``grip_at_s``, default 0), then the co-carrier takes
+  it and starts the plan;
 - ``idle``: the walker robot and nobody.
 
 Config file (TOML/YAML; every table optional): ``[ros2]`` (:class:`Ros2Config`), ``[serve]``
@@ -18,7 +24,8 @@ Config file (TOML/YAML; every table optional): ``[ros2]`` (:class:`Ros2Config`),
 with ``[scenario.user]`` the walker user's parameters).
 
 ``--out DIR`` writes the served side's streaming log ``DIR/served.parquet`` (one row per
-physics chunk of 2 ms, simulated time ``t``; see :data:`SERVED_COLUMNS`) and ``DIR/serve.json``.
+physics chunk of 2 ms, or per lock-step tick; simulated time ``t``; see :data:`SERVED_COLUMNS`)
+and ``DIR/serve.json``.
 """
 
 from __future__ import annotations
@@ -36,11 +43,11 @@ import numpy as np
 import typer
 
 from ..core.errors import ConfigError, ParameterError
-from ..core.validation import finite_array, nonnegative
+from ..core.validation import finite_array, in_range, nonnegative
 from ..sim.people.walker_user import WalkerUserParams
 from .app import sim_app
 
-SCENARIOS = ("walker", "idle")
+SCENARIOS = ("walker", "comanip", "idle")
 
 #: Columns of the served side's log (simulated time; base velocity in the base frame)
 SERVED_COLUMNS = (
@@ -62,12 +69,16 @@ def _default_user() -> WalkerUserParams:
 class ServeScenario:
     """Who is in the served simulator.
 
-    name : 'walker' or 'idle'
+    name : 'walker', 'comanip' or 'idle'
     seed : int
-        Sensor noise and the user's randomisation (``seed + 1000`` for the user, as the
+        Sensor noise and the people's randomisation (``seed + 1000`` for the person, as the
         simulation runner does), >= 0.
-    grip_at_s : float
-        Simulated time (s, >= 0) at which the walker user grips the handles.
+    grip_at_s : float or None
+        Simulated time (s, >= 0) at which the walker user grips the handles (default 8), or
+        from which the co-carrier takes the object once the robot moves (default 0).
+    mass : float or None
+        comanip: the object's mass, (0, 10] kg (default: the comanip experiment's first, 1 kg;
+        the weight share is the experiment's for the nearest of its masses).
     user : WalkerUserParams
         The walker user (default: the walker-dmp experiment's).
     sensor_bias : 6 floats
@@ -76,17 +87,28 @@ class ServeScenario:
 
     name: str = "walker"
     seed: int = 0
-    grip_at_s: float = 8.0
+    grip_at_s: float | None = None
     user: WalkerUserParams = field(default_factory=_default_user)
     sensor_bias: tuple[float, float, float, float, float, float] = (0.0,) * 6
+    mass: float | None = None
 
     def __post_init__(self):
         if self.name not in SCENARIOS:
             raise ParameterError("name", self.name, f"one of {list(SCENARIOS)}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", self.seed, "an integer >= 0")
-        nonnegative("grip_at_s", self.grip_at_s)
+        if self.grip_at_s is not None:
+            nonnegative("grip_at_s", self.grip_at_s)
         finite_array("sensor_bias", self.sensor_bias, (6,))
+        if self.mass is not None:
+            in_range("mass", self.mass, 0.0, 10.0, low_open=True)
+
+    @property
+    def grip_time(self) -> float:
+        """``grip_at_s`` or the scenario's default (walker 8 s, else 0 s)."""
+        if self.grip_at_s is not None:
+            return float(self.grip_at_s)
+        return 8.0 if self.name == "walker" else 0.0
 
 
 def set_loopback(loopback: bool) -> None:
@@ -131,36 +153,6 @@ def _check_tables(data: dict, allowed: tuple[str, ...]) -> None:
             raise ConfigError(key, data[key], f"one of the tables {', '.join(allowed)}")
 
 
-class _WalkerHook:
-    """The walker user, gripping at ``grip_at`` (people at 100 Hz, force held in between)."""
-
-    def __init__(self, scenario: ServeScenario):
-        from ..sim.people.walker_user import WalkerUser
-
-        self.person = WalkerUser(scenario.user)
-        self.person.reset(scenario.seed + 1000)
-        self.grip_at = float(scenario.grip_at_s)
-        self.period = 0.01
-        self.next = self.grip_at
-        self.force = np.zeros(3)
-        self.holding = 0.0
-
-    def __call__(self, robot, t: float, dt: float) -> None:
-        from ..sim.people.person import PointState
-
-        if t < self.grip_at - 1e-9:
-            return
-        if t >= self.next - 1e-9:
-            pos, vel = robot.point_state("tool")
-            out = self.person.step(t - self.grip_at, self.period, PointState(pos, vel))
-            self.force = np.asarray(out.force, dtype=float)
-            self.holding = float(bool(out.log.get("holding", True)))
-            self.next += self.period
-        half = self.force / 2.0
-        robot.apply_force("handle_left", half)
-        robot.apply_force("handle_right", half)
-
-
 def serve_scenario(
     scenario: ServeScenario,
     ros2,
@@ -171,17 +163,10 @@ def serve_scenario(
     """Build the scenario's simulator, serve it until ``serve.duration_s`` or ``stop``; returns
     the run's summary (also written to ``out/serve.json``)."""
     from ..backends.ros2.serve import serve_sim
-    from ..backends.sim.robot import SimRobot
-    from ..robot import presets
     from ..runtime.log import StreamingLog
-    from ..sim.scene import Scene, SceneConfig
-    from ..sim.sensor import SensorConfig, SimulatedFTSensor
+    from .serve_scenes import build
 
-    scene = Scene(SceneConfig(end_effector="walker"))
-    sensor = SimulatedFTSensor(SensorConfig(bias=scenario.sensor_bias), scene.config.spec.sensor)
-    robot = SimRobot(scene, sensor)
-    robot.reset(presets.q_full(presets.WALKER_ARM_Q), seed=scenario.seed)
-    hook = _WalkerHook(scenario) if scenario.name == "walker" else None
+    robot, hook = build(scenario)
     log = None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -189,7 +174,8 @@ def serve_scenario(
             out / "served.parquet",
             SERVED_COLUMNS,
             metadata={"source": "sim serve", "scenario": scenario.name, "seed": scenario.seed,
-                      "grip_at_s": scenario.grip_at_s, "domain_id": ros2.domain_id},
+                      "grip_at_s": scenario.grip_time, "domain_id": ros2.domain_id,
+                      "lockstep": serve.lockstep},
         )  # fmt: skip
     zero3 = np.zeros(3)
 
@@ -229,7 +215,13 @@ def serve_scenario(
                 "dropped": stats.dropped,
                 "watchdog_trips": stats.watchdog_trips,
                 "max_lag_s": stats.max_lag_s,
+                "lockstep": serve.lockstep,
+                "lockstep_timeouts": stats.lockstep_timeouts,
+                "max_wait_s": stats.max_wait_s,
             }
+            if scenario.name == "comanip" and hook is not None:
+                t_h = hook.started_at
+                summary["handover_s"] = None if t_h != t_h else t_h  # NaN: never handed over
         if log is not None:
             log.close(metadata={"serve": summary})
             (out / "serve.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -262,12 +254,27 @@ def sim_serve(
         typer.Option("--duration", help="Simulated seconds to serve (default: until Ctrl-C)."),
     ] = None,
     scenario: Annotated[
-        str | None, typer.Option("--scenario", help="walker (the walker user) or idle.")
+        str | None,
+        typer.Option(
+            "--scenario", help="walker (the walker user), comanip (the co-carrier) or idle."
+        ),
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Scenario seed.")] = None,
     grip_at: Annotated[
         float | None,
-        typer.Option("--grip-at", help="Simulated s at which the user grips (walker; default 8)."),
+        typer.Option(
+            "--grip-at",
+            help="Simulated s at which the user grips (walker; default 8) or from which the "
+            "co-carrier takes the object (comanip; default 0).",
+        ),
+    ] = None,
+    lockstep: Annotated[
+        bool | None,
+        typer.Option(
+            "--lockstep/--free-running",
+            help="Advance one 10 ms tick per command of a controller with --use-sim-time, "
+            "publishing /clock (default: the config's serve.lockstep, else free running).",
+        ),
     ] = None,
     out: Annotated[
         Path | None, typer.Option("--out", help="Write the served side's log here.")
@@ -287,6 +294,8 @@ def sim_serve(
     serve = from_mapping(ServeConfig, data.get("serve", {}), "serve")
     if duration is not None:
         serve = replace(serve, duration_s=_positive("--duration", duration))
+    if lockstep is not None:
+        serve = replace(serve, lockstep=lockstep)
     scen = from_mapping(ServeScenario, data.get("scenario", {}), "scenario")
     changes = {"name": scenario, "seed": seed, "grip_at_s": grip_at}
     changes = {k: v for k, v in changes.items() if v is not None}
@@ -312,6 +321,7 @@ def sim_serve(
     print(
         f"serving the simulator ({scen.name}) on ROS 2 domain {ros2.domain_id}"
         + (" over loopback" if loopback else "")
+        + (", lock step on /clock" if serve.lockstep else "")
         + (f" for {serve.duration_s:g} s" if serve.duration_s else " until Ctrl-C"),
         file=sys.stderr,
         flush=True,

@@ -18,6 +18,14 @@ so a robot-side watchdog stays fed) for ``hold_s``; an exception escaping the lo
 controller's: the tick catches those) sends the emergency zero command and is re-raised. Then
 the log is closed and one line is printed. A second signal cuts the hold short.
 
+Lock step (``next_state``, a robot in simulated time such as ROS 2's ``use_sim_time``): no
+schedule; tick ``k`` starts when ``next_state()`` reports a new state (it waits, bounded, on the
+wall clock), so the loop answers every state once, whatever the wall time it takes. A tick's
+"jitter" is then the wall time it waited for its state (the round trip through the simulator),
+its deadline is not judged; a ``next_state()`` that runs out (False) runs no tick and counts as
+a missed deadline (event ``runtime:no_state``), so ``max_consecutive_misses`` of them in a row
+stop the robot as above. ``duration`` counts ticks (``duration * rate_hz`` of them).
+
 Log rows (with ``log=PATH``): :data:`~wmm_assist.runtime.columns.ROBOT_COLUMNS` from the state
 read at the tick and the command sent from it, the controller's ``signals()`` as ``ctrl_<key>``,
 and ``rt_jitter_s``, ``rt_exec_s`` (the tick's own run time) and ``rt_missed`` (0/1).
@@ -94,6 +102,7 @@ def run_realtime(
     handle_signals: bool = True,
     reset_controller: bool = True,
     spin_s: float = 0.0,
+    next_state: Callable[[], bool] | None = None,
     clock: Callable[[], float] = time.perf_counter,
     sleep: Callable[[float], None] = time.sleep,
     message: Callable[[str], None] | None = _stderr,
@@ -104,7 +113,7 @@ def run_realtime(
     ``max_consecutive_misses`` (>= 1) missed deadlines in a row stop the robot; ``hold_s`` (s,
     >= 0) is how long the final zero command is held; ``spin_s`` (s, >= 0) ends each sleep that
     much early and busy-waits the rest (for 1 kHz on a kernel with coarse sleeps; it costs a
-    core). ``clock`` and ``sleep`` are injectable (tests use a simulated clock). Returns a
+    core). ``next_state``: lock step (see the module docstring). ``clock`` and ``sleep`` are injectable (tests use a simulated clock). Returns a
     :class:`RealtimeSummary`; ``summary.exit_code`` is 0, 3 (misses), 130 (SIGINT), 143 (SIGTERM).
     """
     rate_hz = in_range("rate_hz", rate_hz, 1.0, 5000.0)
@@ -171,14 +180,31 @@ def run_realtime(
             if requested:
                 reason = requested[0]
                 break
-            due = t0 + k * period
-            _wait(due, clock, sleep, spin_s)
+            if next_state is None:
+                due = t0 + k * period
+                _wait(due, clock, sleep, spin_s)
+            else:  # lock step: the tick starts when its state is there
+                due = clock()
+                if not next_state():
+                    misses += 1
+                    consecutive += 1
+                    worst = max(worst, consecutive)
+                    loop_events.append(
+                        (_t(None, robot), "runtime:no_state", f"no new state for tick {k}")
+                    )
+                    if consecutive >= n_miss_stop:
+                        reason = "deadline_misses"
+                        loop_events.append(
+                            (_t(None, robot), "runtime:stop", f"{consecutive} ticks without state")
+                        )
+                        break
+                    continue
             start = clock()
             state, cmd = tick.run_once()
             ctrl = _signals(signals) if state is not None else {}
             end = clock()
             late = start - due
-            missed = end > due + period
+            missed = next_state is None and end > due + period
             jitter.append(late)
             execs.append(end - start)
             if missed:
@@ -200,7 +226,7 @@ def run_realtime(
             k += 1
             # behind by whole periods: skip those ticks (each a miss), never run a burst
             now = clock()
-            if now > t0 + (k + 1) * period:
+            if next_state is None and now > t0 + (k + 1) * period:
                 j = int((now - t0) / period)
                 n_skip = j - k
                 if n_skip > 0:

@@ -14,11 +14,14 @@ The defaults match the drivers a lab is most likely to run (override any of them
 - F/T sensor: ros2_control's ``force_torque_sensor_broadcaster`` named ``ft_sensor`` publishes
   ``/ft_sensor/wrench`` (``geometry_msgs/WrenchStamped``); vendor drivers (ATI NetFT, Bota,
   Robotiq) use other names: set ``topics.wrench``.
+- clock: ``/clock`` (``rosgraph_msgs/Clock``), the simulated time a simulator publishes and a
+  node with ``use_sim_time`` follows (only ``wmm-assist sim serve`` publishes it here).
 
 QoS: the sensor readers are best effort (they match both reliable and best-effort publishers,
 as ROS 2's sensor-data profile recommends for readers) with depth 1 (only the newest sample
 matters); the command writers are reliable with depth 1 (a reliable writer matches both kinds of
-subscriber; ros2_control's controllers subscribe reliably). Durability is always volatile.
+subscriber; ros2_control's controllers subscribe reliably). ``/clock`` is read best effort with
+depth 1 (rclcpp's ClockQoS). Durability is always volatile.
 
 File layout (TOML; a ``[ros2]`` table of a larger file works the same)::
 
@@ -102,17 +105,18 @@ def _reliable() -> QosConfig:
 class TopicsConfig:
     """ROS 2 topic names (absolute). Defaults: ros2_kortex + ros2_control (``joint_states``,
     ``arm_command``), a mecanum base driver (``base_command``, ``odometry``), ros2_control's
-    force_torque_sensor_broadcaster named ``ft_sensor`` (``wrench``)."""
+    force_torque_sensor_broadcaster named ``ft_sensor`` (``wrench``), ROS 2's ``/clock``."""
 
     joint_states: str = "/joint_states"
     odometry: str = "/odom"
     wrench: str = "/ft_sensor/wrench"
     base_command: str = "/cmd_vel"
     arm_command: str = "/forward_velocity_controller/commands"
+    clock: str = "/clock"
 
     def __post_init__(self):
         names = {}
-        for key in ("joint_states", "odometry", "wrench", "base_command", "arm_command"):
+        for key in ("joint_states", "odometry", "wrench", "base_command", "arm_command", "clock"):
             value = check_topic_name(key, getattr(self, key))
             if value in names:
                 raise ParameterError(key, value, f"a topic other than {names[value]}'s")
@@ -146,9 +150,10 @@ class QosTable:
     wrench: QosConfig = field(default_factory=QosConfig)
     base_command: QosConfig = field(default_factory=_reliable)
     arm_command: QosConfig = field(default_factory=_reliable)
+    clock: QosConfig = field(default_factory=QosConfig)
 
     def __post_init__(self):
-        for key in ("joint_states", "odometry", "wrench", "base_command", "arm_command"):
+        for key in ("joint_states", "odometry", "wrench", "base_command", "arm_command", "clock"):
             if not isinstance(getattr(self, key), QosConfig):
                 raise ParameterError(key, getattr(self, key), "a QosConfig")
 
@@ -170,6 +175,11 @@ class Ros2Config:
         True when the sensor driver reports the wrench the robot applies to the environment
         (then it is negated on reception; the project's convention is the wrench applied to the
         robot, in the sensor frame).
+    use_sim_time : bool
+        Follow ``/clock`` as ROS 2's ``use_sim_time`` does, in lock step with a simulator that
+        waits for each command (``wmm-assist sim serve --lockstep``): the robot's time is the
+        newest ``/clock``, and the control loop answers each new clock tick once (default False:
+        the local wall clock and a fixed-rate loop).
     """
 
     domain_id: int = 0
@@ -178,8 +188,11 @@ class Ros2Config:
     frames: FramesConfig = field(default_factory=FramesConfig)
     qos: QosTable = field(default_factory=QosTable)
     wrench_negate: bool = False
+    use_sim_time: bool = False
 
     def __post_init__(self):
+        if not isinstance(self.use_sim_time, bool):
+            raise ParameterError("use_sim_time", self.use_sim_time, "true or false")
         if (
             isinstance(self.domain_id, bool)
             or not isinstance(self.domain_id, int)

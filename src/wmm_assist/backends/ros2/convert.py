@@ -1,5 +1,5 @@
 """Between the ROS 2 messages and the project's arrays: stamps, joint states, odometry, wrenches,
-twists and joint-rate arrays.
+twists, joint-rate arrays and the simulated clock.
 
 Conventions: time stamps in s (float) <-> ``builtin_interfaces/Time`` (sec, nanosec in
 [0, 1e9)); planar base pose [x, y, yaw] (m, m, rad) in the odom frame <-> ``Pose`` (z = 0,
@@ -16,6 +16,7 @@ import numpy as np
 
 from ...core.errors import ParameterError
 from .messages import (
+    Clock,
     Float64MultiArray,
     Header,
     JointState,
@@ -49,6 +50,11 @@ def to_time(stamp: float) -> Time:
 def from_time(t: Time) -> float:
     """``Time`` -> s."""
     return t.sec + t.nanosec * 1e-9
+
+
+def clock(stamp: float) -> Clock:
+    """The ``/clock`` message of simulated time ``stamp`` (s)."""
+    return Clock(clock=to_time(stamp))
 
 
 def header(stamp: float, frame_id: str = "") -> Header:

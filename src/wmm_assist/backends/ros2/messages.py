@@ -9,7 +9,7 @@ Cyclone's Python serializer then yields the same bytes as a ROS 2 node
 Types: ``builtin_interfaces/Time``, ``std_msgs/Header``, ``sensor_msgs/JointState``,
 ``geometry_msgs/Vector3, Wrench, WrenchStamped, Point, Quaternion, Pose, PoseWithCovariance,
 Twist, TwistWithCovariance``, ``nav_msgs/Odometry``, ``std_msgs/MultiArrayDimension,
-MultiArrayLayout, Float64MultiArray``.
+MultiArrayLayout, Float64MultiArray``, ``rosgraph_msgs/Clock`` (the simulated time on ``/clock``).
 """
 
 from dataclasses import dataclass, field
@@ -141,6 +141,11 @@ class Float64MultiArray(IdlStruct, typename=dds_type_name("std_msgs/msg/Float64M
     data: sequence[float64] = field(default_factory=list)
 
 
+@dataclass
+class Clock(IdlStruct, typename=dds_type_name("rosgraph_msgs/msg/Clock")):
+    clock: Time = field(default_factory=Time)
+
+
 #: ROS 2 type name ("pkg/msg/Type") -> IDL struct, for every message the backend uses
 MESSAGES: dict[str, type[IdlStruct]] = {
     "builtin_interfaces/msg/Time": Time,
@@ -159,4 +164,5 @@ MESSAGES: dict[str, type[IdlStruct]] = {
     "std_msgs/msg/MultiArrayDimension": MultiArrayDimension,
     "std_msgs/msg/MultiArrayLayout": MultiArrayLayout,
     "std_msgs/msg/Float64MultiArray": Float64MultiArray,
+    "rosgraph_msgs/msg/Clock": Clock,
 }

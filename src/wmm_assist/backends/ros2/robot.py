@@ -19,6 +19,12 @@ What the fields mean (as in :class:`wmm_assist.backends.sim.SimRobot`):
 - ``sensor_rot``, ``tool_pos``, ``tool_rot``, ``tool_vel``: the arm kinematics
   (:class:`wmm_assist.robot.model.WmmModel`) at ``q`` and ``q_dot``.
 
+Simulated time (``config.use_sim_time``, with ``wmm-assist sim serve --lockstep``): ``t`` is the
+newest ``/clock``; :meth:`Ros2Robot.wait_for_tick` waits (bounded) for a clock tick not yet
+answered whose JointState and Odometry have arrived, and :meth:`Ros2Robot.send` answers each
+tick once: a second command in the same tick first waits for the next tick (so that the
+simulator, which advances on each answer, and the controller stay one answer per tick).
+
 Staleness is for the caller to judge: ``t`` is the local clock (``time.time`` by default, the
 clock ROS stamps use) or, with ``time_source="joint_states"``, the newest JointState stamp (a
 robot or served simulator on its own clock); :meth:`Ros2Robot.stamps` gives each topic's newest
@@ -36,12 +42,12 @@ import numpy as np
 
 from ...core.errors import ParameterError, WmmAssistError
 from ...core.types import Command, RobotState, WrenchSample
-from ...core.validation import finite_array
+from ...core.validation import finite_array, positive
 from ...robot.model import WmmModel
 from ...robot.spec import ARM_VELOCITY_LIMITS
 from . import convert
 from .config import Ros2Config
-from .messages import Float64MultiArray, JointState, Odometry, Twist, WrenchStamped
+from .messages import Clock, Float64MultiArray, JointState, Odometry, Twist, WrenchStamped
 from .transport import Node, wait_until
 
 GRAVITY = 9.81
@@ -67,7 +73,11 @@ class Ros2Robot:
     clock : callable
         Local time in s (default ``time.time``).
     time_source : 'clock' or 'joint_states'
-        What ``t`` reports (see the module docstring).
+        What ``t`` reports without ``use_sim_time`` (see the module docstring).
+    use_sim_time : bool, optional
+        Follow ``/clock`` (default: ``config.use_sim_time``).
+    tick_timeout_s : float
+        Wall s that :meth:`send` waits for a new tick in sim-time mode (> 0; default 0.1).
     """
 
     def __init__(
@@ -79,6 +89,8 @@ class Ros2Robot:
         config_xml: str | None = None,
         clock: Callable[[], float] = time.time,
         time_source: Literal["clock", "joint_states"] = "clock",
+        use_sim_time: bool | None = None,
+        tick_timeout_s: float = 0.1,
     ):
         if time_source not in ("clock", "joint_states"):
             raise ParameterError("time_source", time_source, "'clock' or 'joint_states'")
@@ -95,6 +107,16 @@ class Ros2Robot:
         self._ft = self.node.reader(tp.wrench, WrenchStamped, qos.wrench)
         self._twist = self.node.writer(tp.base_command, Twist, qos.base_command)
         self._rates = self.node.writer(tp.arm_command, Float64MultiArray, qos.arm_command)
+        self.use_sim_time = config.use_sim_time if use_sim_time is None else bool(use_sim_time)
+        self.tick_timeout_s = positive("tick_timeout_s", tick_timeout_s)
+        self._clock_reader = None
+        if self.use_sim_time:
+            self._clock_reader = self.node.reader(tp.clock, Clock, qos.clock)
+            self._waiter = self.node.waiter(self._clock_reader, self._js, self._odom)
+        #: sim time: the newest /clock (s), the tick last answered, commands per tick
+        self.sim_time: float | None = None
+        self.answered: float | None = None
+        self.late_commands = 0
         sensor = self.model.spec.sensor
         self._ft_range = np.array([*sensor.force_range, *sensor.torque_range])
         mj = self.model.mj_model
@@ -136,11 +158,43 @@ class Ros2Robot:
                 w = -w
             oor = bool(np.any(np.abs(w) >= self._ft_range))
             self._wrench = WrenchSample(convert.from_time(msg.header.stamp), w, oor)
+        if self._clock_reader is not None:
+            for msg in self._clock_reader.poll():
+                t = convert.from_time(msg.clock)
+                if self.sim_time is None or t > self.sim_time:
+                    self.sim_time = t
+
+    def _tick_ready(self) -> bool:
+        """Sim time: a tick not yet answered, with its JointState and Odometry here."""
+        self.poll()
+        t = self.sim_time
+        if t is None or (self.answered is not None and t <= self.answered):
+            return False
+        return (
+            self._arm is not None
+            and self._base is not None
+            and self._arm[0] >= t - 1e-9
+            and self._base[0] >= t - 1e-9
+        )
+
+    def wait_for_tick(self, timeout: float | None = None) -> bool:
+        """Sim time: wait up to ``timeout`` wall s (default ``tick_timeout_s``) for a new clock
+        tick with its state; True when there is one (always True without sim time)."""
+        if not self.use_sim_time:
+            return True
+        end = time.monotonic() + (self.tick_timeout_s if timeout is None else float(timeout))
+        while not self._tick_ready():
+            left = end - time.monotonic()
+            if left <= 0.0:
+                return False
+            self._waiter.wait(min(left, 0.05))
+        return True
 
     def ready(self) -> bool:
-        """True once a JointState and an Odometry have been received."""
+        """True once a JointState and an Odometry (and with sim time a ``/clock``) arrived."""
         self.poll()
-        return self._arm is not None and self._base is not None
+        clock_ok = not self.use_sim_time or self.sim_time is not None
+        return self._arm is not None and self._base is not None and clock_ok
 
     def wait_until_ready(self, timeout: float) -> bool:
         """Poll until :meth:`ready` or ``timeout`` s (wall clock) pass; returns :meth:`ready`."""
@@ -156,6 +210,11 @@ class Ros2Robot:
 
     @property
     def t(self) -> float:
+        if self.use_sim_time:
+            self.poll()
+            if self.sim_time is None:
+                raise StateUnavailable(f"no Clock on {self.config.topics.clock} yet")
+            return self.sim_time
         if self._time_source == "joint_states":
             self.poll()
             if self._arm is None:
@@ -228,6 +287,12 @@ class Ros2Robot:
         ratio = float(np.max(np.abs(a) / self._arm_limits))
         if ratio > 1.0:
             a = a / ratio
+        if self.use_sim_time:
+            self.poll()
+            if self.answered is not None and self.sim_time is not None:
+                if self.sim_time <= self.answered and not self.wait_for_tick():
+                    self.late_commands += 1  # no new tick: sent all the same
+            self.answered = self.sim_time
         self._twist.publish(convert.planar_twist(self.kinematics.body_twist(w)))
         self._rates.publish(convert.joint_rates(a))
 
@@ -243,6 +308,7 @@ class Ros2Robot:
             "wrench": self._ft.matched(),
             "base_command": self._twist.matched(),
             "arm_command": self._rates.matched(),
+            **({"clock": self._clock_reader.matched()} if self._clock_reader is not None else {}),
         }
 
     def close(self, stop: bool = True) -> None:

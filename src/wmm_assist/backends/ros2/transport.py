@@ -7,6 +7,8 @@
   of 4, as Cyclone and rmw_cyclonedds put it in the RTPS payload).
 - :func:`loopback_config`: a Cyclone DDS configuration (XML) that keeps every packet on this
   machine: the 127.0.0.1 interface only, multicast off, 127.0.0.1 the only discovery peer.
+- :class:`Waiter`: blocks (bounded) until one of some readers has a sample (a DDS wait set), for
+  the lock-step mode, where each side waits for the other's message.
 
 Network settings come from Cyclone's usual configuration (``CYCLONEDDS_URI``), as for any ROS 2
 node on rmw_cyclonedds; :class:`Node` also takes the XML directly.
@@ -20,7 +22,14 @@ from collections.abc import Callable
 from typing import Generic, TypeVar
 
 from cyclonedds._clayer import ddspy_write
-from cyclonedds.core import DDSException
+from cyclonedds.core import (
+    DDSException,
+    InstanceState,
+    ReadCondition,
+    SampleState,
+    ViewState,
+    WaitSet,
+)
 from cyclonedds.domain import Domain, DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl._support import Endianness
@@ -155,6 +164,27 @@ class Reader(Generic[M]):
         return len(self.reader.get_matched_publications())
 
 
+class Waiter:
+    """Blocks until one of ``readers`` holds a sample (not yet taken) or a timeout passes."""
+
+    def __init__(self, node: Node, readers: list[Reader]):
+        if not readers:
+            raise ParameterError("readers", readers, "at least one Reader")
+        mask = SampleState.Any | ViewState.Any | InstanceState.Any
+        with _CREATE:
+            self.waitset = WaitSet(node.participant)
+            node._own(self.waitset)
+            for r in readers:
+                cond = ReadCondition(r.reader, mask)
+                node._own(cond)
+                self.waitset.attach(cond)
+
+    def wait(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s (wall clock, >= 0); True when a sample is there."""
+        ns = max(0, int(float(timeout) * 1e9))
+        return self.waitset.wait(ns) > 0
+
+
 class Node:
     """A DDS participant in ``domain_id`` (0 .. 232) with ROS 2 naming.
 
@@ -196,6 +226,9 @@ class Node:
 
     def reader(self, ros_topic: str, msg_type: type[M], qos: QosConfig) -> Reader[M]:
         return Reader(self, ros_topic, msg_type, qos)
+
+    def waiter(self, *readers: Reader) -> Waiter:
+        return Waiter(self, list(readers))
 
     def close(self) -> None:
         """Delete the readers, writers, topics and the participant (idempotent)."""
