@@ -27,27 +27,12 @@ MASSES = ("1kg", "3kg", "5kg")
 SEEDS = range(10)
 
 #: (seed, mass, metric) -> measured value, for the cases that miss the paper's figure today
-#: (``ComanipConfig(seed=S)``, the learned-DS reproduction; measured 2026-12-16 on 2 cores).
-#: Every target and carry-velocity case meets the paper; the lower step's force estimate does not.
+#: (``ComanipConfig(seed=S)``, the learned-DS reproduction, eq 26 on the demonstrations' force by
+#: displacement; measured on 2 cores with the working tree of this session, helper H5).
+#: Before the displacement fit 18 of 30 runs missed the force MAE in the lower step (0.10-0.56).
+#: Seed 9 at 5 kg: the lower's eq-25 fit is 3.5 N off at its clamped deep end.
 KNOWN_SHORT: dict[tuple[int, str, str], float] = {
-    (1, "1kg", "force_mae_rel"): 0.5167,
-    (1, "3kg", "force_mae_rel"): 0.3227,
-    (2, "1kg", "force_mae_rel"): 0.1869,
-    (3, "5kg", "force_mae_rel"): 0.2535,
-    (4, "3kg", "force_mae_rel"): 0.1110,
-    (4, "5kg", "force_mae_rel"): 0.1086,
-    (5, "1kg", "force_mae_rel"): 0.2617,
-    (5, "5kg", "force_mae_rel"): 0.2226,
-    (6, "1kg", "force_mae_rel"): 0.2246,
-    (6, "3kg", "force_mae_rel"): 0.3173,
-    (6, "5kg", "force_mae_rel"): 0.5561,
-    (7, "3kg", "force_mae_rel"): 0.1033,
-    (7, "5kg", "force_mae_rel"): 0.1913,
-    (8, "1kg", "force_mae_rel"): 0.1442,
-    (8, "3kg", "force_mae_rel"): 0.5112,
-    (9, "1kg", "force_mae_rel"): 0.2636,
-    (9, "3kg", "force_mae_rel"): 0.1180,
-    (9, "5kg", "force_mae_rel"): 0.3739,
+    (9, "5kg", "force_mae_rel"): 0.0945,
 }
 
 

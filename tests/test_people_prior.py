@@ -41,8 +41,9 @@ def test_walker_ranges_of_the_issue():
     arr = {k: np.array([getattr(p, k) for p in people]) for k in (
         "mean_speed", "arm_stiffness", "arm_damping", "support_load", "gait_period",
         "stride_period_cv", "body_mass", "support_swing")}  # fmt: skip
-    assert arr["mean_speed"].min() >= 0.1 and arr["mean_speed"].max() <= 1.0
-    assert arr["mean_speed"].min() < 0.12 and arr["mean_speed"].max() > 0.85
+    # frail users to the walker's forward speed limit (issue 15: speeds 0.1 to 0.6 m/s)
+    assert arr["mean_speed"].min() >= 0.1 and arr["mean_speed"].max() <= 0.6
+    assert arr["mean_speed"].min() < 0.12 and arr["mean_speed"].max() > 0.58
     assert arr["arm_stiffness"].min() >= 150 and arr["arm_stiffness"].max() <= 800
     assert arr["arm_stiffness"].min() < 160 and arr["arm_stiffness"].max() > 780
     assert arr["arm_damping"].min() >= 15 and arr["arm_damping"].max() <= 60
@@ -50,8 +51,8 @@ def test_walker_ranges_of_the_issue():
     assert np.all(arr["support_swing"] <= 0.4 * arr["support_load"] + 1e-12)
     assert np.all((arr["gait_period"] >= 0.9) & (arr["gait_period"] <= 3.2))
     # slower people take longer strides in time (speed-cadence law)
-    slow, fast = arr["mean_speed"] < 0.2, arr["mean_speed"] > 0.6
-    assert arr["gait_period"][slow].mean() > arr["gait_period"][fast].mean() + 0.5
+    slow, fast = arr["mean_speed"] < 0.2, arr["mean_speed"] > 0.45
+    assert arr["gait_period"][slow].mean() > arr["gait_period"][fast].mean() + 0.4
     assert np.all((arr["stride_period_cv"] >= 0.015) & (arr["stride_period_cv"] <= 0.05))
     assert 65 < arr["body_mass"].mean() < 79
 

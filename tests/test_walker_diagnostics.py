@@ -51,8 +51,8 @@ def test_mixed_periods_warn():
     v = np.concatenate([fast["base_vx"], slow["base_vx"]])
     rec = Recording({"t": t, "base_x": x, "base_vx": v, "fx": 0 * t, "fz": 0 * t})
     diag = diagnose_gait([rec], learn_gait([rec]))
-    # two pushes of the faster half are taken as one gait: the gaits then skip much of the walk
-    assert any("cover" in w for w in diag.warnings), diag.warnings
+    # one period fits neither half: the diagnosis sees the walk change its period
+    assert any("changes its period" in w for w in diag.warnings), diag.warnings
 
 
 def test_params_are_validated():

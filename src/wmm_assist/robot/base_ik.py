@@ -33,16 +33,19 @@ def planar_wheel_map(lever_x: float, lever_y: float, wheel_radius: float, k: flo
     """``M`` (4, 3): base-frame planar twist of a point at lever ``(lever_x, lever_y)`` (m, base
     frame, from the yaw axis) -> wheel rates FL, FR, RL, RR (rad/s); ``k`` = half wheelbase plus
     half track (m), ``wheel_radius`` (m)."""
+    return np.array(wheel_map_rows(lever_x, lever_y, wheel_radius, k))
+
+
+def wheel_map_rows(lever_x: float, lever_y: float, wheel_radius: float, k: float) -> list:
+    """:func:`planar_wheel_map` as nested lists of floats (4 rows of 3)."""
     c = 1.0 / wheel_radius
     a, b = lever_y + lever_x, lever_y - lever_x
-    return np.array(
-        [
-            [c, -c, c * (a - k)],
-            [c, c, c * (b + k)],
-            [c, c, c * (b - k)],
-            [c, -c, c * (a + k)],
-        ]
-    )
+    return [
+        [c, -c, c * (a - k)],
+        [c, c, c * (b + k)],
+        [c, c, c * (b - k)],
+        [c, -c, c * (a + k)],
+    ]
 
 
 class BaseOnlyIK:
@@ -83,6 +86,11 @@ class BaseOnlyIK:
         (m/s, rad/s) -> wheel rates (rad/s), the arm still."""
         lx, ly = self.lever(q)
         return planar_wheel_map(lx, ly, self._r, self._k)
+
+    def wheel_map_rows(self, q) -> list:
+        """:meth:`wheel_map` as nested lists of floats (4 rows of 3)."""
+        lx, ly = self.lever(q)
+        return wheel_map_rows(lx, ly, self._r, self._k)
 
     def wheel_rates(self, q, twist) -> np.ndarray:
         """Wheel rates (4,) rad/s for the frame's base-frame planar twist ``twist`` (3,)."""

@@ -109,6 +109,13 @@ class WmmModel:
         pos, rot = self._pose_views[sid]
         return pos.copy(), rot.copy()
 
+    def position_xy(self, q, frame: str = "tool") -> tuple[float, float]:
+        """World ``(x, y)`` of ``frame`` (m): :meth:`fk`'s position without the copies."""
+        sid = self._frame_id(frame)
+        self._load(q)
+        x, y, _ = self._pose_views[sid][0].tolist()
+        return x, y
+
     def jacobian_q(self, q, frame: str = "tool") -> np.ndarray:
         """Jacobian w.r.t. q_dot = [x_dot, y_dot, theta_dot, q_m_dot], shape (6, 10), world frame,
         linear rows (m/s) first, angular rows (rad/s) last."""

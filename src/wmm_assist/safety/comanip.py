@@ -10,6 +10,15 @@ Monitors (wrench in the world frame at the sensor, N; ``obs.wrench`` = ``(f_x, f
   the part of the measured force the controller attributes to the person) was above
   ``held`` and then stays below ``lost`` for ``lost_time``: the person let go. The controller
   holds the object, then lowers it slowly (its own behaviour, not the monitor's);
+- :class:`LoadGripLoss` -- ``grip_loss`` from the F/T wrench alone: the co-carrier's vertical
+  support as the robot measures it, ``h = m g + f_z`` (``f_z`` the tool-compensated world
+  force on the robot, N; a load reads ``f_z < 0``), equal to the payload-compensated force
+  ``f_z - f_static,z`` plus the co-carrier's nominal share ``h0 = m g - L`` (``L`` the robot
+  end's static load). When the person lets go, the robot's load rises toward the whole weight
+  and ``h`` falls toward 0; the :class:`GripLoss` rule runs on ``h`` with thresholds relative
+  to ``h0`` (held ``>= 0.6 h0``; lost: below ``0.25 h0``, then not back above ``0.6 h0``
+  for 0.3 s with a mean within ``0.25 h0`` of zero: a person pressing their end down reads
+  ``h < 0`` and is no release);
 - :class:`TorqueSaturation` -- ``torque_saturation``: a joint at ``fraction`` of its torque limit
   or beyond, and failing to follow its command (``|q_dot - q_dot_cmd| > lag``, from
   ``obs.extra["joint_lag"]`` when given), for longer than ``hold_time`` stops the motion: a
@@ -118,6 +127,10 @@ class GripLoss:
             mag = float(h)
         except (TypeError, ValueError):
             return None
+        return self._update(obs.t, mag)
+
+    def _update(self, t: float, mag: float) -> MonitorFault | None:
+        """The rule on the person's force ``mag`` (N) at ``t`` (s)."""
         if not math.isfinite(mag):
             return None
         p = self.params
@@ -129,12 +142,100 @@ class GripLoss:
             self._since = math.nan
             return None
         if math.isnan(self._since):
-            self._since = obs.t
-        if obs.t - self._since >= p.lost_time - 1e-9:
+            self._since = t
+        if t - self._since >= p.lost_time - 1e-9:
             self._held = False
             self._since = math.nan
-            return MonitorFault(self.code, self.name, obs.t, Action.STOP, "co-carrier let go")
+            return MonitorFault(self.code, self.name, t, Action.STOP, self._detail(mag))
         return None
+
+    def _detail(self, mag: float) -> str:
+        return "co-carrier let go"
+
+
+@dataclass(frozen=True)
+class LoadGripLossParams:
+    """:class:`LoadGripLoss`: ``object_weight`` ``m g`` (N, > 0), ``robot_load`` ``L`` (N, the
+    robot end's static share of it, in [0, m g)), ``held_fraction`` (0.6) and
+    ``lost_fraction`` (0.25) of the co-carrier's share ``h0 = m g - L``, ``lost_time`` (s,
+    0.3)."""
+
+    object_weight: float
+    robot_load: float
+    held_fraction: float = 0.6
+    lost_fraction: float = 0.25
+    lost_time: float = 0.3
+
+    def __post_init__(self):
+        positive("object_weight", self.object_weight)
+        in_range("robot_load", self.robot_load, 0.0, self.object_weight, high_open=True)
+        in_range("held_fraction", self.held_fraction, 0.0, 1.0, low_open=True)
+        in_range("lost_fraction", self.lost_fraction, 0.0, self.held_fraction, low_open=True,
+                 high_open=True)  # fmt: skip
+        positive("lost_time", self.lost_time)
+
+    @property
+    def share(self) -> float:
+        """The co-carrier's nominal vertical support ``h0``, N."""
+        return self.object_weight - self.robot_load
+
+
+class LoadGripLoss(GripLoss):
+    """``grip_loss`` from ``obs.wrench`` (world force on the robot, N; module docstring)."""
+
+    def __init__(self, params: LoadGripLossParams):
+        if not isinstance(params, LoadGripLossParams):
+            raise ParameterError("params", params, "a LoadGripLossParams")
+        h0 = params.share
+        super().__init__(
+            GripLossParams(params.held_fraction * h0, params.lost_fraction * h0, params.lost_time)
+        )
+        self.load_params = params
+
+    def support(self, obs: Observation) -> float:
+        """The co-carrier's support ``h = m g + f_z`` (N) from the sample, NaN if unusable."""
+        w = obs.wrench
+        if w is None or len(w) < 3:
+            return math.nan
+        return self.load_params.object_weight + float(w[2])
+
+    def check(self, obs: Observation) -> MonitorFault | None:
+        return self._update(obs.t, self.support(obs))
+
+    def reset(self) -> None:
+        super().reset()
+        self._sum = 0.0
+        self._n = 0
+
+    def _update(self, t: float, mag: float) -> MonitorFault | None:
+        """With hysteresis: the loss timer starts below ``lost`` and stops only at ``held``
+        again (an object swinging after the release crosses ``lost`` back and forth); the fault
+        needs the mean support since the timer started to lie within ``lost`` of zero."""
+        if not math.isfinite(mag):
+            return None
+        p = self.params
+        if mag >= p.held:
+            self._held, self._since, self._sum, self._n = True, math.nan, 0.0, 0
+            return None
+        if not self._held:
+            return None
+        if math.isnan(self._since):
+            if mag >= p.lost:
+                return None
+            self._since = t
+        self._sum += mag
+        self._n += 1
+        # the mean and the support now near zero, not below it: a person pressing their end
+        # down (h < 0) is leading the object down, not letting go of it
+        near_zero = abs(self._sum / self._n) < p.lost and mag > -p.lost
+        if t - self._since >= p.lost_time - 1e-9 and near_zero:
+            self._held, self._since, self._sum, self._n = False, math.nan, 0.0, 0
+            return MonitorFault(self.code, self.name, t, Action.STOP, self._detail(mag))
+        return None
+
+    def _detail(self, mag: float) -> str:
+        h0 = self.load_params.share
+        return f"co-carrier let go (support {mag:.1f} N of {h0:.1f} N)"
 
 
 @dataclass(frozen=True)

@@ -93,7 +93,10 @@ class FallParams:
     about 41-48 N in normal walking); pull floor 25 N, hard 40 N, ``|pull_p01| +
     15 N`` (the DMP walker's normal pulls reach about 16 N); side floor 45 N, hard 60 N,
     ``side_p99 + 20 N`` (a simulated 90 degree turn pushes the handle sideways with up to
-    about 31 N, and the learning walks are straight); load loss from >= 8 N to < 2 N within 0.15 s while moving faster
+    about 31 N, and the learning walks are straight); for ``grab_window`` (1 s) after a grab
+    (the load rising through 8 N after at least ``grab_after`` = 0.5 s below 2 N, or
+    after the start) only the hard lean limit, while the load
+    average settles within ``lean_tau_grab`` (0.1 s) instead of ``lean_tau`` (3 s); load loss from >= 8 N to < 2 N within 0.15 s while moving faster
     than 0.05 m/s (OURS, docs/safety.md).
     """
 
@@ -106,6 +109,9 @@ class FallParams:
     push_offset: float = 10.0
     push_per_speed: float = 80.0
     lean_tau: float = 3.0
+    lean_tau_grab: float = 0.1
+    grab_window: float = 1.0
+    grab_after: float = 0.5
     pull_floor: float = 25.0
     pull_hard: float = 40.0
     pull_offset: float = 15.0
@@ -168,6 +174,10 @@ class FallPatterns:
         self._loaded_t = -math.inf  # last time the load was >= load_loss_from
         self._load_avg = math.nan  # slow average of the support load (N), see check()
         self._avg_t = math.nan
+        self._unloaded_t = None  # since when the load is below load_loss_to (None: it is not)
+        self._off_len, self._off_end = 0.0, -math.inf  # the last hands-off interval (s)
+        self._first = True
+        self._grab_t = -math.inf  # time of the last grab (the load rising from unloaded)
 
     def check(self, obs: Observation) -> MonitorFault | None:
         w = obs.wrench
@@ -185,10 +195,19 @@ class FallPatterns:
         elif not t > self._avg_t:
             pass
         else:
-            a = min((t - self._avg_t) / p.lean_tau, 1.0)
+            # for grab_window s after the hands come onto the handle (the load rising through
+            # load_loss_from from below load_loss_to) the average follows within lean_tau_grab
+            # and only the hard limit is a fall: a user whose normal support load is above the
+            # floor must be able to take hold of a walker that does not know them yet
+            grabbing = t - self._grab_t <= p.grab_window
+            a = min((t - self._avg_t) / (p.lean_tau_grab if grabbing else p.lean_tau), 1.0)
             self._load_avg += a * (max(load, 0.0) - self._load_avg)
             self._avg_t = t
-        lean = min(max(self.lean, self._load_avg + p.lean_offset), p.lean_hard)
+        self._track_grab(load, t)
+        if t - self._grab_t <= p.grab_window:
+            lean = p.lean_hard
+        else:
+            lean = min(max(self.lean, self._load_avg + p.lean_offset), p.lean_hard)
         if load > lean:
             return self._fault("heavy_lean", t, f"f_z = {fz:.1f} N < -{lean:.0f}")
         # the push a steady walk at the measured speed needs (the walker's damping, up to the
@@ -213,6 +232,22 @@ class FallPatterns:
                 self._loaded_t = -math.inf
                 return self._fault("load_loss", t, f"load fell to {load:.1f} N while moving")
         return None
+
+    def _track_grab(self, load: float, t: float) -> None:
+        """A grab: the load reaching load_loss_from within 0.2 s of the end of a hands-off
+        interval (below load_loss_to) of at least grab_after s; the start counts as one."""
+        p = self.params
+        if load < p.load_loss_to:
+            if self._unloaded_t is None:
+                self._unloaded_t = -math.inf if self._first else t
+        else:
+            if self._unloaded_t is not None:
+                self._off_len, self._off_end, self._unloaded_t = t - self._unloaded_t, t, None
+            if load >= p.load_loss_from and self._off_len >= p.grab_after:
+                if t - self._off_end <= 0.2:
+                    self._grab_t = t
+                self._off_len = 0.0
+        self._first = False
 
     def _fault(self, code: str, t: float, detail: str) -> MonitorFault:
         return MonitorFault(code, self.name, t, Action.EMERGENCY, detail)

@@ -80,8 +80,11 @@ class SensorRange:
         w = obs.wrench
         if w is None or len(w) != len(self._lim):
             return None
-        for i, (v, lim) in enumerate(zip(w, self._lim, strict=True)):
-            if not -lim < v < lim and math.isfinite(v):
+        for i, lim in enumerate(self._lim):
+            v = w[i]
+            if -lim < v < lim:
+                continue
+            if math.isfinite(v):
                 return MonitorFault(
                     self.code, self.name, obs.t, Action.STOP, f"component {i} = {v:.1f}"
                 )
@@ -178,11 +181,13 @@ class FrozenSignal:
         self._stamp = obs.stamp
         tol = self.params.tolerance
         ref = self._ref
-        if (
-            ref is None
-            or len(ref) != len(w)
-            or any(abs(a - b) > tol for a, b in zip(w, ref, strict=True))
-        ):
+        changed = ref is None or len(ref) != len(w)
+        if not changed:
+            for a, b in zip(w, ref, strict=True):  # a loop: cheaper than any() over a genexpr
+                if abs(a - b) > tol:
+                    changed = True
+                    break
+        if changed:
             self._ref = w
             self._since = obs.t
             return None

@@ -118,7 +118,8 @@ class MotionLimiter:
     def target(self, desired, wheel_map=None) -> tuple[float, float, float] | None:
         """Steps 1-3 (box and wheels) without the rate limit; None if not 3 finite numbers."""
         try:
-            d0, d1, d2 = (float(v) for v in desired)
+            d0, d1, d2 = desired  # unpacked first: no generator per tick
+            d0, d1, d2 = float(d0), float(d1), float(d2)
         except (TypeError, ValueError):
             return None
         if not (math.isfinite(d0) and math.isfinite(d1) and math.isfinite(d2)):
@@ -126,6 +127,20 @@ class MotionLimiter:
         lo, hi = self._lo, self._hi
         v = (min(max(d0, lo[0]), hi[0]), min(max(d1, lo[1]), hi[1]), min(max(d2, lo[2]), hi[2]))
         if wheel_map is not None:
+            if (
+                type(wheel_map) is np.ndarray
+                and wheel_map.shape == (4, 3)
+                and (wheel_map.dtype.kind == "f")
+            ):
+                # fast path: sum_j |M_ij v_j| bounds |(M v)_i|; clearly below the limit, numpy's
+                # peak (a few ulps from it at most) is too, so v is returned unscaled as below
+                a0, a1, a2 = abs(v[0]), abs(v[1]), abs(v[2])
+                lim = self.limits.wheel_speed_max * (1.0 - 1e-9)
+                for r0, r1, r2 in wheel_map.tolist():
+                    if not abs(r0) * a0 + abs(r1) * a1 + abs(r2) * a2 <= lim:  # (NaN: too)
+                        break
+                else:
+                    return v
             peak = float(np.abs(np.asarray(wheel_map, dtype=float) @ v).max())
             wmax = self.limits.wheel_speed_max
             if not math.isfinite(peak):

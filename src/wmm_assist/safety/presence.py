@@ -149,10 +149,7 @@ class HandsOffTimeout:
 
     def check(self, obs: Observation) -> MonitorFault | None:
         p = self.params
-        moving = any(abs(v) > p.v_still for v in obs.command) or any(
-            abs(v) > p.v_still for v in obs.velocity
-        )
-        if obs.hands_on or not moving:
+        if obs.hands_on or not _moving(obs.command, obs.velocity, p.v_still):
             self._since = math.nan
             return None
         if math.isnan(self._since):
@@ -162,6 +159,18 @@ class HandsOffTimeout:
                 self.code, self.name, obs.t, Action.STOP, f"moving, hands off {p.timeout} s"
             )
         return None
+
+
+def _moving(command, velocity, v_still: float) -> bool:
+    """Any entry of ``command`` or ``velocity`` beyond ``v_still`` in magnitude (plain loops:
+    cheaper per tick than any() over generators)."""
+    for v in command:
+        if abs(v) > v_still:
+            return True
+    for v in velocity:
+        if abs(v) > v_still:
+            return True
+    return False
 
 
 def _huge(*vals: float) -> bool:

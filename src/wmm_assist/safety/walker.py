@@ -215,7 +215,8 @@ class WalkerSafety:
         w = self.obs.wrench
         if desired is not None and w is not None and self.supervisor.running:
             try:
-                d0, d1, d2 = (float(v) for v in desired)
+                d0, d1, d2 = desired  # unpacked first: no generator per tick
+                d0, d1, d2 = float(d0), float(d1), float(d2)
                 prev = self.supervisor.limiter.prev[0]
                 lim = self.params.limits
                 d0 = self.params.pull.cap(d0, prev, w[0], lim.accel_x, dt)

@@ -15,6 +15,11 @@ skill reached it), ``reproduction`` (``target_error_max_rel``, ``force_mae_rel``
 ``velocity_mae_rel``, ``reached_by_skill``; the experiment's per-axis
 ``target_error_axis_max_rel`` beside them). Metrics: :mod:`.metrics_comanip` and the
 experiment's :mod:`~wmm_assist.experiments.comanip.metrics`.
+
+Faults: ``sensor_faults`` / ``sensor_fault_scenarios`` (:mod:`.sensor_faults`; by default the
+reproduction, whose run gives the ``lift``, ``carry``, ``lower`` and ``reproduction`` rows) and
+the co-carrier letting go in the reproduction, ``cocarrier_release_time`` (s) /
+``cocarrier_release_travel`` (m) (default ``inf``: never; docs/safety.md).
 """
 
 from __future__ import annotations
@@ -29,11 +34,15 @@ from ..core.errors import ParameterError
 from . import metrics_comanip as mc
 from .figures import comanip_figure
 from .goals import COMANIP_GOALS
+from .sensor_faults import FaultPlan
 from .spec import PersonContext, Study
 
 SCENARIOS = ("demonstrations", "learning", "lift", "carry", "lower", "reproduction")
 
-DEFAULTS: dict[str, Any] = {"prior": None, "n_demos": 4, "start": "initial"}
+DEFAULTS: dict[str, Any] = {"prior": None, "n_demos": 4, "start": "initial",
+                            "sensor_faults": [], "sensor_fault_scenarios": None,
+                            "cocarrier_release_time": math.inf,
+                            "cocarrier_release_travel": math.inf}  # fmt: skip
 
 UNITS = {"step_boundary_error_s": "s", "object_mass": "kg", "stiffness_residual_rms_N": "N"}
 
@@ -55,7 +64,10 @@ def build(config: dict[str, Any]) -> Study:
     from ..sim.people.prior import load_prior
 
     prior = load_prior(cfg["prior"]).comanip
-    setup = ComanipConfig(n_demos=cfg["n_demos"], start=cfg["start"])
+    setup = ComanipConfig(n_demos=cfg["n_demos"], start=cfg["start"],
+                          cocarrier_release_time=cfg["cocarrier_release_time"],
+                          cocarrier_release_travel=cfg["cocarrier_release_travel"])  # fmt: skip
+    plan = FaultPlan.from_config(cfg, SCENARIOS, ("demonstrations", "learning"))
 
     def draw(seed: int, person: int):
         return prior.person(seed, person, task=setup.task())
@@ -64,7 +76,7 @@ def build(config: dict[str, Any]) -> Study:
         kind="comanip",
         scenarios=SCENARIOS,
         sample=lambda seed, person: draw(seed, person).as_row(),
-        run=lambda params, ctx: _run_person(setup, draw(ctx.study_seed, ctx.person), ctx),
+        run=lambda params, ctx: _run_person(setup, draw(ctx.study_seed, ctx.person), ctx, plan),
         goals=COMANIP_GOALS,
         figure=comanip_figure,
         units=UNITS,
@@ -92,7 +104,7 @@ def _save(ctx: PersonContext, name: str, rec) -> None:
         rec.save(ctx.record_dir / f"{name}.parquet", overwrite=True)
 
 
-def _run_person(setup, pair, ctx: PersonContext):
+def _run_person(setup, pair, ctx: PersonContext, plan: FaultPlan | None = None):
     from ..backends.sim.runner import Contact, Simulation
     from ..experiments.comanip.metrics import reproduction_metrics, split_errors
     from ..experiments.comanip.scenario import _rig, log_step_truth
@@ -108,6 +120,7 @@ def _run_person(setup, pair, ctx: PersonContext):
     )
 
     model, q0 = _start(setup)
+    plan = plan or FaultPlan()
     mass = pair.object_mass
     rig = _rig(setup, mass)
     demos, plans = [], []
@@ -117,8 +130,9 @@ def _run_person(setup, pair, ctx: PersonContext):
         sim = Simulation(rig.robot, [Contact("demonstrator", demo, "tool"),
                                      Contact("cocarrier", co, "object_far_end")])  # fmt: skip
         demo.reset(seed)
-        rec = sim.run(ComanipController(model), demo.plan_.duration + setup.demo_tail, q0,
-                      seed=seed, metadata={"phase": "demonstration", "mass": mass})  # fmt: skip
+        with plan.on(rig.robot, rig.scene, "demonstrations"):
+            rec = sim.run(ComanipController(model), demo.plan_.duration + setup.demo_tail, q0,
+                          seed=seed, metadata={"phase": "demonstration", "mass": mass})  # fmt: skip
         log_step_truth(rec, demo.plan_)  # the truth: the tool's own motion (docs/equations.md)
         _save(ctx, f"demo_{k + 1}", rec)
         demos.append(rec)
@@ -141,21 +155,25 @@ def _run_person(setup, pair, ctx: PersonContext):
     # reproduction: the co-carrier follows in x, y and keeps their own plan in z
     task = replace(pair.demonstrator.task, pause_range=(setup.repro_pause,) * 2,
                    start_rest=setup.repro_start_rest)  # fmt: skip
-    co = CoCarrier(replace(pair.cocarrier, task=task, follow_axes=(True, True, False)),
+    release = {"release_time": setup.cocarrier_release_time,
+               "release_travel": setup.cocarrier_release_travel}  # fmt: skip
+    co = CoCarrier(replace(pair.cocarrier, task=task, follow_axes=(True, True, False), **release),
                    plan=TaskPlan.nominal(task))  # fmt: skip
     ctl = ComanipController(model, ControlParams(), skill=skill,
                             reproduction=ReproductionParams(targets=setup.targets))  # fmt: skip
     done_at = [math.inf]
 
     def stop(state) -> bool:
-        if ctl.mode in ("done", "stop") and math.isinf(done_at[0]):
+        if ctl.mode in ("done", "stop", "grip_rest") and math.isinf(done_at[0]):
             done_at[0] = state.t
         return state.t > done_at[0] + 1.5
 
-    rep = Simulation(rig.robot, [Contact("cocarrier", co, "object_far_end")]).run(
-        ctl, setup.repro_duration, q0, seed=ctx.seed + 99, stop_when=stop,
-        metadata={"phase": "reproduction", "mass": mass},
-    )  # fmt: skip
+    repro = SCENARIOS[2:]
+    with plan.on(rig.robot, rig.scene, *repro):
+        rep = Simulation(rig.robot, [Contact("cocarrier", co, "object_far_end")]).run(
+            ctl, setup.repro_duration, q0, seed=ctx.seed + 99, stop_when=stop,
+            metadata={"phase": "reproduction", "mass": mass},
+        )  # fmt: skip
     _save(ctx, "reproduction", rep)
     m = reproduction_metrics(setup, demos, splits, rep, ctl, skill.static_load)
     tg = setup.targets
@@ -176,7 +194,7 @@ def _run_person(setup, pair, ctx: PersonContext):
         }
         if s in ("lift", "lower"):
             row["step_force_mae_N"] = _num(m.get("force_mae_by_step_N", {}).get(s))
-        yield row
+        yield {**row, **plan.columns(rep, *repro)}
     yield {
         "scenario": "reproduction",
         "object_mass": mass,
@@ -190,6 +208,7 @@ def _run_person(setup, pair, ctx: PersonContext):
         "velocity_mae_rel": _num(m.get("velocity_mae_rel")),
         "reached_by_skill": mc.reached_by_skill(step_end),
         "faulted": float(bool(ctl.fault)),
+        **plan.columns(rep, *repro),
     }
 
 

@@ -18,17 +18,23 @@ Scenarios (one results row each; times in s from the run's start):
   seed; effort over ``[settle_time, walk_duration]`` (equal time) -> ``force_reduction``,
   ``power_peak_reduction``, ``work_reduction``, ``pull_work_fraction``, ``pull_min_N``,
   ``false_stops_per_gait`` (the DMP's emergency latch or the safety guard stopping while
-  nothing warrants it), ``stopped_fraction`` (of the time);
+  nothing warrants it, over the whole walk), ``stopped_fraction`` (of the time);
+  every walk after the learning runs with the fall thresholds set from the person's learning
+  walks (:func:`~wmm_assist.skills.walker.learn_user_profile`), as a real robot would;
 - ``speed_change``: DMP, the intent changes by ``+-speed_change`` (sign by person) at
   ``change_time`` -> ``speed_tracking_error`` from the 4th gait after the change;
 - ``pause_restart``: DMP, ``stop`` at ``pause_time``, ``go`` ``pause_length`` later ->
   ``pause_creep_m``, ``restart_delay_s``, ``restart_speed_overshoot_rel``;
 - ``turn``: DMP, one contact per hand, a ``turn_angle`` turn at ``turn_time`` ->
   ``turn_yaw_error_deg``, ``turn_force_peak_N``;
-- ``stumble``: DMP, a stumble at ``stumble_time`` (``stumble_force`` N for 0.5 s), ``go``
-  ``recover_after`` later -> ``reaction_time_s``, ``reaction_from_onset_s``,
+- ``stumble``: DMP, a stumble at ``stumble_time`` (a load of ``stumble_force`` N, or
+  ``stumble_margin`` N above the person's peak normal load if that is more, for 0.5 s), ``go``
+  ``recover_after`` later -> ``reaction_time_s`` (from the load crossing the person's own lean
+  threshold, set from their learning walks), ``reaction_from_onset_s``,
   ``resume_speed_overshoot_rel``; ``release``: the same run, the person lets go
   ``release_after`` after the recovery -> ``drift_after_release_m``.
+
+Sensor faults (config keys ``sensor_faults``, ``sensor_fault_scenarios``): :mod:`.sensor_faults`.
 """
 
 from __future__ import annotations
@@ -40,9 +46,12 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import LearningError, ParameterError
+from ..safety.falls import FallParams
 from . import metrics_walker as mw
 from .figures import walker_figure
 from .goals import WALKER_GOALS
+from .sensor_faults import KEYS as FAULT_KEYS
+from .sensor_faults import FaultPlan
 from .spec import PersonContext, Study
 
 SCENARIOS = (
@@ -67,9 +76,13 @@ DEFAULTS: dict[str, Any] = {
     "turn_tail": 4.0,
     "stumble_time": 6.0,
     "stumble_force": 52.0,
+    # the paper's stumble (52 N) over its user's peak normal load (10 + 3 N, WalkerUserParams)
+    "stumble_margin": 39.0,
     "recover_after": 2.0,
     "release_after": 6.0,
     "release_tail": 3.0,
+    "sensor_faults": [],  # the simulated sensor's fault models (.sensor_faults)
+    "sensor_fault_scenarios": None,  # None: every scenario but "learn"
 }
 
 _LAB: dict[str, Any] = {}
@@ -83,19 +96,22 @@ def build(config: dict[str, Any]) -> Study:
         )
     cfg = {**DEFAULTS, **config}
     for key, value in cfg.items():
-        if key != "prior" and not (isinstance(value, int | float) and value >= 0):
+        if key not in ("prior", *FAULT_KEYS) and not (
+            isinstance(value, int | float) and value >= 0
+        ):
             raise ParameterError(key, value, "a number >= 0")
     if cfg["n_demos"] < 1:
         raise ParameterError("n_demos", cfg["n_demos"], "an integer >= 1")
     from ..sim.people.prior import load_prior
 
     prior = load_prior(cfg["prior"]).walker
+    plan = FaultPlan.from_config(cfg, SCENARIOS, ("learn",))
 
     def sample(seed: int, person: int) -> dict[str, Any]:
         return prior.person(seed, person).as_row()
 
     def run(params: dict[str, Any], ctx: PersonContext):
-        yield from _run_person(cfg, prior.person(ctx.study_seed, ctx.person), ctx)
+        yield from _run_person(cfg, prior.person(ctx.study_seed, ctx.person), ctx, plan)
 
     return Study(
         kind="walker",
@@ -133,7 +149,7 @@ def _lab():
     return _LAB["lab"], _LAB["setup"]
 
 
-def _simulate(person, timeline, controller, duration, seed, hands=False):
+def _simulate(person, timeline, controller, duration, seed, hands=False, faults=None, scen=()):
     from ..backends.sim.runner import Contact, Simulation
     from ..sim.people.walking_person import WalkingPerson
 
@@ -143,18 +159,20 @@ def _simulate(person, timeline, controller, duration, seed, hands=False):
         contacts = [Contact(f"user_{s}", h, f"handle_{s}") for s, h in body.hands().items()]
     else:
         contacts = [Contact("user", body, "tool", ("handle_left", "handle_right"))]
-    return Simulation(lab.robot, contacts).run(controller, duration, lab.q0, seed=int(seed))
+    with (faults or FaultPlan()).on(lab.robot, lab.scene, *scen):
+        return Simulation(lab.robot, contacts).run(controller, duration, lab.q0, seed=int(seed))
 
 
-def _controller(mode: str, model=None):
+def _controller(mode: str, model=None, profile=None):
     lab, setup = _lab()
     if mode == "learning":
         return lab.controller("learning", vac_params=setup.learning_vac)
     if mode == "vac":
-        return lab.controller("vac", vac_params=setup.vac)
+        return lab.controller("vac", vac_params=setup.vac, profile=profile)
     return lab.controller(
-        "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=setup.options
-    )
+        "dmp", vac_params=setup.vac, model=model, dmp_params=setup.dmp, dmp_options=setup.options,
+        profile=profile,
+    )  # fmt: skip
 
 
 def _save(ctx: PersonContext, name: str, rec) -> None:
@@ -164,19 +182,29 @@ def _save(ctx: PersonContext, name: str, rec) -> None:
 
 
 # -- the scenarios ---------------------------------------------------------------------------
-def _run_person(cfg: dict[str, Any], person, ctx: PersonContext):
+def _run_person(cfg: dict[str, Any], person, ctx: PersonContext, plan: FaultPlan | None = None):
     from ..experiments.walker_dmp.metrics import loop_analysis
-    from ..skills.walker import learn_from_recordings
+    from ..skills.walker import learn_from_recordings, learn_user_profile
 
     lab, setup = _lab()
     seed = ctx.seed
     T = person.gait_period
+    plan = plan or FaultPlan()
+    fc = plan.columns
     # learn from the person's own demonstration walks
     demos = []
     for k in range(int(cfg["n_demos"])):
-        rec = _simulate(person, (), _controller("learning"), cfg["demo_duration"], seed + 1 + k)
+        rec = _simulate(person, (), _controller("learning"), cfg["demo_duration"], seed + 1 + k,
+                        faults=plan, scen=("learn",))  # fmt: skip
         _save(ctx, f"demo_{k + 1}", rec)
         demos.append(rec)
+    # the person's normal push and load, from the same walks: the fall patterns of every
+    # later walk are set from them (docs/safety.md), as on a real robot after the learning
+    profile = learn_user_profile(demos)
+
+    def walker(mode: str = "dmp"):  # a fresh controller for one walk of this person
+        return _controller(mode, model, profile)
+
     try:
         model = learn_from_recordings(demos, setup.gait)
     except LearningError as exc:  # the person's gait cannot be learned: an honest failure
@@ -195,52 +223,61 @@ def _run_person(cfg: dict[str, Any], person, ctx: PersonContext):
     dur, t0 = cfg["walk_duration"], cfg["settle_time"]
     runs = {}
     if model is None:
-        rec = _simulate(person, (), _controller("vac"), dur, seed + 100)
+        rec = _simulate(person, (), walker("vac"), dur, seed + 100, faults=plan, scen=("vac_walk",))
         _save(ctx, "vac_walk", rec)
         terms = mw.effort_terms(rec["t"], rec["ctrl_fx_base"], rec["base_vx"], t0)
-        yield {"scenario": "vac_walk", **_vac(_walk_row(rec, terms, person, t0))}
+        row = _vac(_walk_row(rec, terms, person, t0))
+        yield {"scenario": "vac_walk", **row, **fc(rec, "vac_walk")}
         for name in SCENARIOS[2:]:
             yield {"scenario": name, "error": "not run: no gait model (learning failed)"}
         return
     for mode in ("vac", "dmp"):
-        rec = _simulate(person, (), _controller(mode, model), dur, seed + 100)
+        rec = _simulate(person, (), walker(mode), dur, seed + 100, faults=plan,
+                        scen=(f"{mode}_walk",))  # fmt: skip
         _save(ctx, f"{mode}_walk", rec)
         runs[mode] = rec
     terms = {
         m: mw.effort_terms(r["t"], r["ctrl_fx_base"], r["base_vx"], t0) for m, r in runs.items()
     }
-    yield {"scenario": "vac_walk", **_vac(_walk_row(runs["vac"], terms["vac"], person, t0))}
+    row = _vac(_walk_row(runs["vac"], terms["vac"], person, t0))
+    yield {"scenario": "vac_walk", **row, **fc(runs["vac"], "vac_walk")}
     dmp = runs["dmp"]
     yield {
         "scenario": "dmp_walk",
         **mw.assistance(terms["vac"], terms["dmp"]),
         **_walk_row(dmp, terms["dmp"], person, t0),
-        "false_stops_per_gait": _false_stops(dmp, T, t0, dur),
+        # the whole walk: a stop in the settling seconds is as false as a later one
+        "false_stops_per_gait": _false_stops(dmp, T, 0.0, dur),
+        **fc(dmp, "dmp_walk"),
     }
     # speed change by +-speed_change (the sign alternates with the person's index)
     factor = 1.0 + (cfg["speed_change"] if ctx.person % 2 == 0 else -cfg["speed_change"])
     tc = cfg["change_time"]
     dur = tc + cfg["change_gaits"] * T
-    rec = _simulate(person, [(tc, "pace", {"factor": factor})], _controller("dmp", model), dur,
-                    seed + 200)  # fmt: skip
+    ev = [(tc, "pace", {"factor": factor})]
+    rec = _simulate(person, ev, walker(), dur, seed + 200, faults=plan, scen=("speed_change",))
     _save(ctx, "speed_change", rec)
     yield {
         "scenario": "speed_change",
         "speed_change_factor": factor,
         "speed_tracking_error": _tracking(rec, tc, T),
         "speed_change_pull_min_N": _min_force(rec, t0),
+        **fc(rec, "speed_change"),
     }
     # pause and restart
     tp, tg = cfg["pause_time"], cfg["pause_time"] + cfg["pause_length"]
-    rec = _simulate(person, [(tp, "stop"), (tg, "go")], _controller("dmp", model),
-                    tg + cfg["resume_window"], seed + 300)  # fmt: skip
+    rec = _simulate(person, [(tp, "stop"), (tg, "go")], walker(),
+                    tg + cfg["resume_window"], seed + 300, faults=plan,
+                    scen=("pause_restart",))  # fmt: skip
     _save(ctx, "pause_restart", rec)
-    yield {"scenario": "pause_restart", **_pause_row(rec, tp, tg, cfg["resume_window"])}
+    row = _pause_row(rec, tp, tg, cfg["resume_window"])
+    yield {"scenario": "pause_restart", **row, **fc(rec, "pause_restart")}
     # turn (one contact per hand: sideways force and yaw torque)
     tt = cfg["turn_time"]
     ev = [(tt, "turn", {"angle": cfg["turn_angle"], "duration": cfg["turn_duration"]})]
     dur = tt + cfg["turn_duration"] + cfg["turn_tail"]
-    rec = _simulate(person, ev, _controller("dmp", model), dur, seed + 400, hands=True)
+    rec = _simulate(person, ev, walker(), dur, seed + 400, hands=True,
+                    faults=plan, scen=("turn",))  # fmt: skip
     _save(ctx, "turn", rec)
     yaw = np.asarray(rec["base_yaw"])
     fxy = np.hypot(rec["fx"], rec["fy"])
@@ -248,21 +285,32 @@ def _run_person(cfg: dict[str, Any], person, ctx: PersonContext):
         "scenario": "turn",
         "turn_yaw_error_deg": abs(math.degrees(yaw[-1] - yaw[0]) - cfg["turn_angle"]),
         "turn_force_peak_N": float(np.nanmax(fxy[np.asarray(rec["t"]) >= tt])),
+        **fc(rec, "turn"),
     }
     # stumble, recovery, release
     ts = cfg["stumble_time"]
     tg = ts + cfg["recover_after"]
     tr = tg + cfg["release_after"]
-    ev = [(ts, "stumble", {"force": cfg["stumble_force"], "duration": 0.5}), (tg, "go"),
-          (tr, "release")]  # fmt: skip
-    rec = _simulate(person, ev, _controller("dmp", model), tr + cfg["release_tail"], seed + 500)
+    # a stumble loads the handle beyond the person's own normal load as far as the paper's
+    # stumble did beyond its user's (for a user who leans 45 N in every step, 52 N is walking)
+    peak_load = person.support_load + person.support_swing  # N, the normal walk's highest
+    force = max(cfg["stumble_force"], peak_load + cfg["stumble_margin"])
+    ev = [(ts, "stumble", {"force": force, "duration": 0.5}), (tg, "go"), (tr, "release")]
+    rec = _simulate(person, ev, walker(), tr + cfg["release_tail"],
+                    seed + 500, faults=plan, scen=("stumble", "release"))  # fmt: skip
     _save(ctx, "stumble_release", rec)
-    yield {"scenario": "stumble", **_stumble_row(rec, setup.dmp.f_z_lim, ts, tg, tr)}
+    lean = FallParams().thresholds(profile)["lean"]  # the person's emergency pattern (N)
+    row = _stumble_row(rec, lean, ts, tg, tr)
+    yield {
+        "scenario": "stumble", "stumble_force_N": force, "lean_threshold_N": lean, **row,
+        **fc(rec, "stumble", "release"),
+    }  # fmt: skip
     t = np.asarray(rec["t"])
     yield {
         "scenario": "release",
         "drift_after_release_m": mw.drift_after(t, rec["base_x"], rec["base_y"], tr),
         "speed_at_release_mps": float(np.interp(tr, t, _speed(rec))),
+        **fc(rec, "stumble", "release"),
     }
 
 
@@ -350,7 +398,7 @@ def _pause_row(rec, tp: float, tg: float, window: float) -> dict[str, float]:
 def _stumble_row(rec, f_z_lim: float, ts: float, tg: float, tr: float) -> dict[str, float]:
     t = np.asarray(rec["t"])
     fz = np.nan_to_num(np.asarray(rec["ctrl_fz_base"]), nan=0.0)
-    crossed = np.flatnonzero((fz < -f_z_lim) & (t >= ts - 0.5))
+    crossed = np.flatnonzero((fz < -f_z_lim) & (t >= ts))
     t_trig = float(t[crossed[0]]) if crossed.size else math.nan
     speed = _speed(rec)
     return {

@@ -119,7 +119,10 @@ class Simulation:
         # the per-step loop's constants, looked up once
         h = robot.model.opt.timestep
         n_physics, dt_people = self.physics_per_people, self.dt_people
-        people = [(c.name, c.person, c.state_site, tuple(c.sites())) for c in self.contacts]
+        people = [
+            (c.name, c.person, c.state_site, tuple(c.sites()), len(c.sites()))
+            for c in self.contacts
+        ]
         signals = getattr(controller, "signals", None)
         first_sig: list | None = None  # the first row's raw person/controller keys (fast path)
         rows: list[list] = []  # handed to the builder in blocks of _ROW_BLOCK
@@ -132,7 +135,7 @@ class Simulation:
             for _ in range(self.people_per_control):
                 robot.clear_forces()
                 tp = robot.t
-                for name, person, state_site, sites in people:
+                for name, person, state_site, sites, n_sites in people:
                     pos, vel = robot.point_state(state_site)
                     out = person.step(tp, dt_people, PointState(pos, vel))
                     f = np.asarray(out.force, dtype=float)
@@ -141,7 +144,7 @@ class Simulation:
                     plogs[name] = log
                     for ev in log.get("events", ()) or ():
                         events.append((tp, f"{name}:{ev}", ""))
-                    f_site = f / len(sites)
+                    f_site = f if n_sites == 1 else f / n_sites  # x / 1 == x: no division
                     for s in sites:
                         robot.apply_force(s, f_site)
                 robot.advance(h, n_physics)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,12 @@ class ComanipConfig:
         COMANIP_ARM_Q, or COMANIP_ARM_Q itself.
     opt_duration, opt_k_n : float
         Null-space optimisation time (s) and gain for the start configuration.
+    cocarrier_release_time, cocarrier_release_travel : float
+        Grip loss in the reproduction: the co-carrier lets go at this time (s from the
+        reproduction's start) or once their grip has moved this far horizontally (m), the
+        first of the two (``inf``, the default: never; see
+        :class:`~wmm_assist.sim.people.cocarrier.CoCarrierParams`). The robot detects it and
+        holds, then lowers the object (docs/safety.md).
     seed : int
     """
 
@@ -73,6 +80,8 @@ class ComanipConfig:
     start: str = "optimised"
     opt_duration: float = 20.0
     opt_k_n: float = 2.0
+    cocarrier_release_time: float = math.inf
+    cocarrier_release_travel: float = math.inf
     seed: int = 0
 
     def __post_init__(self):
@@ -105,6 +114,10 @@ class ComanipConfig:
             raise ParameterError("start", self.start, "'optimised' or 'initial'")
         in_range("opt_duration", self.opt_duration, 0.0, 600.0)
         in_range("opt_k_n", self.opt_k_n, 0.0, 100.0)
+        for name in ("cocarrier_release_time", "cocarrier_release_travel"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
+                raise ParameterError(name, v, "a number > 0 (inf: never)")
         positive_int("seed", self.seed, minimum=0)
 
     def task(

@@ -62,7 +62,12 @@ def start_configuration(config: ComanipConfig, model: WmmModel) -> tuple[np.ndar
 
 
 def _people(config: ComanipConfig, mass: float, share: float, task: ComanipTaskParams, *,
-            follow: bool, plan: TaskPlan | None = None):  # fmt: skip
+            follow: bool, plan: TaskPlan | None = None, release: bool = False):  # fmt: skip
+    """The demonstrator and the co-carrier; ``release``: with the config's grip loss."""
+    rel = {}
+    if release:
+        rel = {"release_time": config.cocarrier_release_time,
+               "release_travel": config.cocarrier_release_travel}  # fmt: skip
     demo = Demonstrator(
         DemonstratorParams(
             stiffness=config.demonstrator_stiffness, damping=config.demonstrator_damping,
@@ -75,7 +80,7 @@ def _people(config: ComanipConfig, mass: float, share: float, task: ComanipTaskP
             stiffness=config.cocarrier_stiffness, damping=config.cocarrier_damping,
             object_mass=mass, weight_share=1.0 - share, support="always",
             delay=config.cocarrier_delay, force_noise=config.force_noise, task=task,
-            follow_axes=(True, True, False) if follow else (False, False, False),
+            follow_axes=(True, True, False) if follow else (False, False, False), **rel,
         ),
         plan=plan,
     )  # fmt: skip
@@ -113,16 +118,18 @@ def log_step_truth(rec: Recording, plan: TaskPlan) -> Recording:
 
 def reproduce(config: ComanipConfig, rig: _Rig, model: WmmModel, q0, skill: ComanipModel,
               mass: float, share: float, seed: int) -> tuple[Recording, ComanipController]:  # fmt: skip
-    """Reproduction: robot + co-carrier (following in x, y, on their plan in z)."""
+    """Reproduction: robot + co-carrier (following in x, y, on their plan in z; letting go
+    when the config says so)."""
     task = config.task(pause=config.repro_pause, start_rest=config.repro_start_rest)
-    _, co = _people(config, mass, share, task, follow=True, plan=TaskPlan.nominal(task))
+    _, co = _people(config, mass, share, task, follow=True, plan=TaskPlan.nominal(task),
+                    release=True)  # fmt: skip
     sim = Simulation(rig.robot, [Contact("cocarrier", co, "object_far_end")])
     ctl = ComanipController(model, ControlParams(), skill=skill,
                             reproduction=ReproductionParams(targets=config.targets))  # fmt: skip
     done_at = [math.inf]
 
     def stop(state) -> bool:
-        if ctl.mode in ("done", "stop") and math.isinf(done_at[0]):
+        if ctl.mode in ("done", "stop", "grip_rest") and math.isinf(done_at[0]):
             done_at[0] = state.t
         return state.t > done_at[0] + 1.5
 

@@ -1,9 +1,12 @@
 """Gait segmentation and Algorithm 1 (learning one walking gait with a DMP).
 
-The paper cut its recordings into gaits by hand (Algorithm 1, step 2). Here the cut is automatic:
-the gait period comes from the autocorrelation of the walker's velocity (parabolic refinement of
-the peak), and the gait boundaries are the velocity minima (or maxima) one period apart, each
-refined by a parabola through its three samples. Manual boundaries are accepted as well.
+The paper cut its recordings into gaits by hand (Algorithm 1, step 2). Here the cut is automatic
+(:mod:`.gait_period`, docs/equations.md "Gait period and segmentation"): the start transient is
+dropped, the gait period comes from the normalised square difference function of the detrended
+velocity (the smallest-lag key maximum near the highest, so a multiple of the period is never
+taken for it), and the gait boundaries are the minima (or maxima) of the velocity minus its
+one-period moving average, one period apart, each refined by a parabola through its three
+samples. Manual boundaries are accepted as well.
 """
 
 from __future__ import annotations
@@ -13,13 +16,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from ...core.errors import LearningError, ParameterError, RecordingError
 from ...core.validation import finite_array, in_range, positive, positive_int
 from .dmp import DmpParams, default_basis, design_matrix
 from .fit import fit_weights, forcing_targets
 from .gait_model import GaitModel
+from .gait_period import find_boundaries, moving_average, period_nsdf, steady_start
 
 POSITION_KEYS = ("x", "base_x", "tool_x")
 VELOCITY_KEYS = ("x_dot", "base_vx", "tool_vx")
@@ -40,9 +43,17 @@ class SegmentParams:
     smooth : float
         Moving-average window before boundary detection, as a fraction of the period.
     prominence : float
-        Minimum prominence of a boundary extremum, as a fraction of the velocity's 5-95 % range.
+        Minimum prominence of a boundary extremum, as a fraction of the 5-95 % range of the
+        velocity's gait oscillation (the velocity minus its one-period moving average) over the
+        steady part.
     min_gaits : int
         Fewest complete gaits (over all recordings) to learn from.
+    steady_level : float
+        The steady part of a walk starts when the velocity first reaches this fraction of its
+        median over the recording's second half (0 keeps the whole recording).
+    harmonic_ratio : float
+        The period is the smallest-lag key maximum of the NSDF reaching this fraction of the
+        highest one (McLeod & Wyvill's ``k``).
     """
 
     min_period: float = 0.5
@@ -52,6 +63,8 @@ class SegmentParams:
     smooth: float = 0.1
     prominence: float = 0.2
     min_gaits: int = 2
+    steady_level: float = 0.9
+    harmonic_ratio: float = 0.5
 
     def __post_init__(self):
         positive("min_period", self.min_period)
@@ -62,6 +75,8 @@ class SegmentParams:
         in_range("smooth", self.smooth, 0.0, 1.0)
         in_range("prominence", self.prominence, 0.0, 1.0)
         positive_int("min_gaits", self.min_gaits, 1)
+        in_range("steady_level", self.steady_level, 0.0, 1.0)
+        in_range("harmonic_ratio", self.harmonic_ratio, 0.0, 1.0, low_open=True)
         if self.boundary not in ("min", "max"):
             raise ParameterError("boundary", self.boundary, "'min' or 'max'")
 
@@ -108,7 +123,8 @@ class GaitSegmentation:
     periods : array, shape (n_gaits,)
         Their durations (s).
     period_acf : float
-        Period from the velocity autocorrelation (s); NaN when boundaries were given.
+        Period from the velocity's NSDF (s, :func:`estimate_period`); NaN when boundaries were
+        given.
     displacement : array, shape (n_gaits,)
         Distance covered in each gait (m).
     """
@@ -119,37 +135,48 @@ class GaitSegmentation:
     displacement: np.ndarray
 
 
-def estimate_period(t, v, min_period: float = 0.5, max_period: float = 5.0) -> float:
-    """Dominant period (s) of a velocity signal by autocorrelation.
+def estimate_period(
+    t,
+    v,
+    min_period: float = 0.5,
+    max_period: float = 5.0,
+    *,
+    steady_level: float = 0.9,
+    harmonic_ratio: float = 0.5,
+) -> float:
+    """Gait period (s) of a walker velocity signal.
 
-    The biased autocorrelation of ``v - mean(v)`` is searched for its highest local maximum with
-    a lag in ``[min_period, max_period]``; the lag is refined by a parabola through the peak and
-    its two neighbours. ``t`` must be uniformly sampled, shape (n,) like ``v``.
+    The start transient is dropped (:func:`~.gait_period.steady_start`), a least-squares line is
+    removed, and the period is the smallest-lag key maximum of the normalised square difference
+    function within ``harmonic_ratio`` of the highest, with a lag in ``[min_period,
+    max_period]`` (at most half the steady part), refined by a parabola. ``t`` must be uniformly
+    sampled, shape (n,) like ``v`` (m/s).
     """
     t = np.asarray(t, dtype=float)
     v = np.asarray(v, dtype=float)
+    return _period(t, v, steady_start(v, steady_level), min_period, max_period, harmonic_ratio)
+
+
+def _period(t, v, i0: int, min_period, max_period, harmonic_ratio) -> float:
     dt = (t[-1] - t[0]) / (t.size - 1)
-    x = v - v.mean()
-    if not np.std(x) > 1e-6 * max(abs(float(v.mean())), 1e-3):
+    y = v[i0:]
+    if not np.std(v) > 1e-6 * max(abs(float(v.mean())), 1e-3) or y.size < 3:
         raise LearningError("the velocity is constant: no gait to detect")
-    n = x.size
-    spec = np.fft.rfft(x, 2 * n)
-    r = np.fft.irfft(spec * np.conj(spec), 2 * n)[:n]
-    r = r / r[0]
-    lo = max(1, int(math.floor(min_period / dt)))
-    hi = min(n - 2, int(math.ceil(max_period / dt)))
-    if hi <= lo:
-        raise LearningError(
-            f"the recording ({t[-1] - t[0]:.2f} s) is too short to find a period >= {min_period} s"
-        )
-    seg = r[lo - 1 : hi + 2]
-    k = np.flatnonzero((seg[1:-1] > seg[:-2]) & (seg[1:-1] >= seg[2:]))
-    if k.size == 0:
-        raise LearningError(
-            f"no periodic gait found with a period in [{min_period}, {max_period}] s"
-        )
-    k = k[np.argmax(seg[1:-1][k])] + lo
-    return float((k + _parabola(r[k - 1], r[k], r[k + 1])) * dt)
+    # a first estimate with a least-squares line removed (or, when that finds no period, e.g.
+    # a long stop inside the walk, the moving average over the longest period), then again with
+    # the one-period moving average removed (a drift or a stop does not dominate the NSDF)
+    ts = np.arange(y.size) * dt
+    try:
+        y = y - np.polyval(np.polyfit(ts, y, 1), ts)
+        p0 = period_nsdf(y, dt, min_period, max_period, harmonic_ratio)
+    except LearningError:
+        y = y - moving_average(y, max(1, int(round(max_period / dt))))
+        p0 = period_nsdf(y, dt, min_period, max_period, harmonic_ratio)
+    y1 = y - moving_average(y, max(1, int(round(p0 / dt))))
+    try:
+        return period_nsdf(y1, dt, min_period, max_period, harmonic_ratio)
+    except LearningError:
+        return p0
 
 
 def segment_gaits(
@@ -180,8 +207,19 @@ def segment_gaits(
         bounds = np.column_stack([b[:-1], b[1:]])
         period = math.nan
     else:
-        period = estimate_period(t, v, params.min_period, params.max_period)
-        bounds = _find_boundaries(t, v, period, params)
+        i0 = steady_start(v, params.steady_level)
+        p = params
+        period = _period(t, v, i0, p.min_period, p.max_period, p.harmonic_ratio)
+        bounds = find_boundaries(
+            t,
+            v,
+            period,
+            i0,
+            boundary=p.boundary,
+            smooth=p.smooth,
+            prominence=p.prominence,
+            tolerance=p.period_tolerance,
+        )
     disp = np.interp(bounds[:, 1], t, x) - np.interp(bounds[:, 0], t, x)
     return GaitSegmentation(bounds, bounds[:, 1] - bounds[:, 0], period, disp)
 
@@ -209,7 +247,9 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
     Raises
     ------
     LearningError
-        Fewer than ``params.segment.min_gaits`` complete gaits, or a rank-deficient fit.
+        Fewer than ``params.segment.min_gaits`` complete gaits over all recordings (a recording
+        in which no period is found contributes none; the message says why), or a
+        rank-deficient fit.
     """
     params = params or GaitParams()
     recs = [recordings] if _is_recording(recordings) else list(recordings)
@@ -222,14 +262,20 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
             "boundaries", len(boundaries), f"one entry per recording ({len(recs)})"
         )
     pieces = []  # (t, x, bounds) per recording
+    why = []  # recordings without a gait, and why
     for i, (rec, b) in enumerate(zip(recs, boundaries, strict=True)):
         t, x, v = _columns(rec, i)
-        seg = segment_gaits(t, x, v, params.segment, b)
+        try:
+            seg = segment_gaits(t, x, v, params.segment, b)
+        except LearningError as exc:  # one walk without a gait: learn from the others
+            why.append(f"recording {i}: {exc}")
+            continue
         pieces.append((t, x, seg))
-    periods = np.concatenate([s.periods for _, _, s in pieces])
+    periods = np.concatenate([s.periods for _, _, s in pieces] + [np.empty(0)])
     if periods.size < params.segment.min_gaits:
         raise LearningError(
             f"found {periods.size} complete gait(s), need at least {params.segment.min_gaits}"
+            + (f" ({'; '.join(why)})" if why else "")
         )
     disp = np.concatenate([s.displacement for _, _, s in pieces])
     t_demo = float(periods.mean())
@@ -276,35 +322,6 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
         attractor=params.attractor,
         residual=residual,
     )
-
-
-def _find_boundaries(t, v, period: float, params: SegmentParams) -> np.ndarray:
-    dt = t[1] - t[0]
-    w = max(1, int(round(params.smooth * period / dt)) | 1)
-    sign = 1.0 if params.boundary == "max" else -1.0
-    y = sign * v
-    if w > 1:
-        pad = w // 2
-        y = np.convolve(np.pad(y, pad, mode="edge"), np.ones(w) / w, mode="valid")
-    span = np.percentile(y, 95) - np.percentile(y, 5)
-    idx, _ = find_peaks(
-        y, distance=max(1, int(0.6 * period / dt)), prominence=params.prominence * span
-    )
-    idx = idx[(idx > 0) & (idx < y.size - 1)]
-    tb = np.array([t[k] + dt * _parabola(y[k - 1], y[k], y[k + 1]) for k in idx])
-    if tb.size < 2:
-        return np.empty((0, 2))
-    d = np.diff(tb)
-    ok = np.abs(d - period) <= params.period_tolerance * period
-    return np.column_stack([tb[:-1][ok], tb[1:][ok]])
-
-
-def _parabola(a: float, b: float, c: float) -> float:
-    """Offset in (-0.5, 0.5) samples of the vertex of the parabola through (-1,a),(0,b),(1,c)."""
-    den = a - 2.0 * b + c
-    if den == 0.0:
-        return 0.0
-    return float(np.clip(0.5 * (a - c) / den, -0.5, 0.5))
 
 
 def _uniform(t, x, x_dot):

@@ -10,6 +10,13 @@ the demonstration phase; following in x and y and planning in z suits the reprod
 where the robot leads the carry and the user lifts and lowers their end::
 
     f = sat_{f_max}( s(t) share m g e_z + k (x_ref - x) + c (v_ref - v) )   (plan axes)
+
+Grip loss (the co-carrier lets go): from the first step at which ``t >= release_time`` or
+their grip has travelled ``release_travel`` m horizontally from where it started, the hand
+force is zero for the rest of the run (their share of the weight falls onto the robot's
+tool). The step logs the event ``release`` once (the runner records ``cocarrier:release``)
+and, when a release is configured, the column ``released`` (0/1). Both default to ``inf``
+(never).
 """
 
 from __future__ import annotations
@@ -56,6 +63,11 @@ class CoCarrierParams:
     force_noise : float
         Std of white noise on each force component, N.
     task : ComanipTaskParams
+    release_time : float
+        s from the run's start at which the co-carrier lets go (``inf``: never).
+    release_travel : float
+        m; they let go once their grip is this far (horizontally) from its start (``inf``:
+        never). The first of the two triggers.
     """
 
     stiffness: float = 300.0
@@ -72,6 +84,8 @@ class CoCarrierParams:
     follow_stiffness: float = 100.0
     force_noise: float = 0.0
     task: ComanipTaskParams = field(default_factory=ComanipTaskParams)
+    release_time: float = math.inf
+    release_travel: float = math.inf
 
     def __post_init__(self):
         check_hand_params(self)
@@ -85,6 +99,15 @@ class CoCarrierParams:
         plausible("delay", self.delay, "reaction_delay")
         plausible("follow_lag", self.follow_lag, "time_constant")
         plausible("follow_stiffness", self.follow_stiffness, "drag_stiffness")
+        for name in ("release_time", "release_travel"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
+                raise ParameterError(name, v, "a number > 0 (inf: never)")
+
+    @property
+    def releases(self) -> bool:
+        """True when a grip loss is configured."""
+        return math.isfinite(self.release_time) or math.isfinite(self.release_travel)
 
 
 class CoCarrier(TaskHand):
@@ -110,6 +133,7 @@ class CoCarrier(TaskHand):
     def reset(self, seed: int | np.random.Generator = 0, start=None) -> None:
         super().reset(seed, start)
         self._trail: np.ndarray | None = None
+        self.released_at = math.nan  # time the co-carrier let go (s), NaN while holding
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The planned world reference at ``t`` (delayed by ``delay``), each (3,)."""
@@ -136,7 +160,8 @@ class CoCarrier(TaskHand):
         -------
         PersonOutput
             ``force`` (3,) N; ``log`` with ``phase``, ``p_ref`` (3,), ``v_ref`` (3,),
-            ``support`` (N), ``saturated``.
+            ``support`` (N), ``saturated``; ``released`` (0/1) when a release is
+            configured, and ``events`` ``("release",)`` on the step they let go.
         """
         t, dt = check_time(t, dt)
         st = as_point_state(robot_state)
@@ -147,6 +172,10 @@ class CoCarrier(TaskHand):
         if self._trail is None:
             self._trail = x.copy()
         p_ref, v_ref, _ = self.reference(t)
+        if p.releases:
+            released = self._released(t, x)
+            if released is not None:
+                return released
         f = p.stiffness * (p_ref - x) + p.damping * (v_ref - v)
         trail_rate = (x - self._trail) / p.follow_lag
         f_follow = p.follow_stiffness * (self._trail - x) + p.damping * (trail_rate - v)
@@ -164,9 +193,26 @@ class CoCarrier(TaskHand):
             "support": support,
             "saturated": saturated,
         }
+        if p.releases:
+            log["released"] = 0.0
         # the follower's hand target trails the end point (exact first-order update)
         self._trail = self._trail + (1.0 - math.exp(-dt / p.follow_lag)) * (x - self._trail)
         return PersonOutput(force, log)
+
+    def _released(self, t: float, x: np.ndarray) -> PersonOutput | None:
+        """The output after the co-carrier let go (None while they hold)."""
+        p = self.params
+        first = False
+        if math.isnan(self.released_at):
+            travel = float(np.hypot(*(x[:2] - self.start_[:2])))
+            if t < p.release_time - 1e-12 and travel < p.release_travel:
+                return None
+            self.released_at, first = t, True
+        log = {"phase": self.phase(t), "p_ref": x.copy(), "v_ref": np.zeros(3), "support": 0.0,
+               "saturated": False, "released": 1.0}  # fmt: skip
+        if first:
+            log["events"] = ("release",)
+        return PersonOutput(np.zeros(3), log)
 
 
 __all__ = ["CoCarrier", "CoCarrierParams"]

@@ -23,6 +23,8 @@ import numpy as np
 from ...core.errors import ParameterError
 from ...core.validation import finite_array, positive
 
+_F64 = np.dtype(np.float64)
+
 
 class PointState(NamedTuple):
     """Position and velocity of the point a person holds.
@@ -60,6 +62,17 @@ def as_point_state(state: Any) -> PointState:
     A mapping needs the keys ``"position"`` and ``"velocity"``. Both must be finite, shape (3,).
     """
     if type(state) is PointState:  # the simulator's own input: skip the generic unpacking
+        pos, vel = state
+        if (
+            type(pos) is np.ndarray
+            and type(vel) is np.ndarray
+            and pos.dtype is _F64
+            and vel.dtype is _F64
+            and pos.shape == (3,)
+            and vel.shape == (3,)
+            and math.isfinite(pos.dot(pos) + vel.dot(vel))  # finite: every entry is finite
+        ):
+            return state
         return PointState(
             finite_array("robot_state.position", state.position, (3,)),
             finite_array("robot_state.velocity", state.velocity, (3,)),
@@ -86,6 +99,8 @@ def as_point_state(state: Any) -> PointState:
 
 def check_time(t: float, dt: float) -> tuple[float, float]:
     """Validate a step's time ``t`` (finite, s) and step ``dt`` (> 0, s)."""
+    if type(t) is float and type(dt) is float and -math.inf < t < math.inf and 0.0 < dt < math.inf:
+        return t, dt  # the simulator's floats: the checks below, without the calls
     if isinstance(t, bool):
         raise ParameterError("t", t, "a finite time in s")
     try:

@@ -105,9 +105,9 @@ class WalkingPerson(WalkingIntent):
             p.gait_phase,
         )
         self._noise = rng_noise
-        self._b: np.ndarray | None = None
-        self._u = np.zeros(2)
-        self._integral = np.zeros(2)
+        self._b: tuple[float, float] | None = None  # body, velocity, integral: floats (x, y)
+        self._u = (0.0, 0.0)
+        self._integral = (0.0, 0.0)
         self._psi0 = math.atan2(p.heading[1], p.heading[0])
         self._turn: tuple[float, float, float, float] | None = None  # t0, psi_from, dpsi, dur
         self._idx = 0
@@ -136,11 +136,11 @@ class WalkingPerson(WalkingIntent):
         """Body position (world, z = 0), shape (3,), m; NaN before the first step."""
         if self._b is None:
             return np.full(3, np.nan)
-        return np.array([self._b[0], self._b[1], 0.0])
+        return np.array((self._b[0], self._b[1], 0.0))
 
     def velocity(self) -> np.ndarray:
         """Body velocity (world, planar), shape (2,), m/s."""
-        return self._u.copy()
+        return np.array(self._u)
 
     def step(self, t: float, dt: float, robot_state) -> PersonOutput:
         """Force on the handle-bar centre for ``[t, t + dt)``; advances the body to ``t + dt``.
@@ -182,7 +182,7 @@ class WalkingPerson(WalkingIntent):
             e0 = np.array([math.cos(self._psi0), math.sin(self._psi0)])
             n0 = np.array([-e0[1], e0[0]])
             centre = x_first - (0.0 if side is None else _y(side, p)) * n0
-            self._b = centre - p.rest_reach * e0
+            self._b = tuple((centre - p.rest_reach * e0).tolist())
             self._t0 = t
         events: list[str] = []
         fired, self._idx = self.timeline.due(self._idx, t)
@@ -230,10 +230,10 @@ class WalkingPerson(WalkingIntent):
         return tick
 
     def _hand_force(self, tick, x, v, offset_n, share: float):
-        """Horizontal force (2,) of ``share`` of the arms at handle point ``x``, ``v``."""
+        """Horizontal force (f_x, f_y) of ``share`` of the arms at handle point ``x``, ``v``."""
         p = self.params
         if not self._holding:
-            return np.zeros(2), False
+            return (0.0, 0.0), False
         ex, ey = tick["e2"]
         ox, oy = offset_n
         rx, ry = self._reach * ex + ox, self._reach * ey + oy  # anchor relative to the body
@@ -253,8 +253,8 @@ class WalkingPerson(WalkingIntent):
         lim = share * p.push_max
         norm = math.hypot(fx, fy)
         if norm > lim:
-            return np.array((fx * lim / norm, fy * lim / norm)), True
-        return np.array((fx, fy)), False
+            return (fx * lim / norm, fy * lim / norm), True
+        return (fx, fy), False
 
     def _finish(self, tick: dict) -> None:
         """Advance the body, the gait and the intent to ``t + dt`` with the forces of ``tick``."""
@@ -276,8 +276,8 @@ class WalkingPerson(WalkingIntent):
                 xx, xy = xx + y * ey, xy - y * ex
         else:
             (xx, xy), (vx, vy) = tick["centre"][0].tolist(), tick["centre"][1].tolist()
-        bx, by = self._b.tolist()
-        ux, uy = self._u.tolist()
+        bx, by = self._b
+        ux, uy = self._u
         v_int = tick["v_int"]
         v_tgt = v_int
         gap = ex * (xx - bx) + ey * (xy - by)
@@ -290,13 +290,13 @@ class WalkingPerson(WalkingIntent):
         erry = v_tgt * ey - cz * ex - uy
         gain = p.body_mass / p.propulsion_time
         if p.integral_time > 0.0:
-            ix, iy = self._integral.tolist()
+            ix, iy = self._integral
             ix, iy = ix + errx * dt, iy + erry * dt
             lim = p.propulsion_max * p.integral_time / gain
             ni = math.hypot(ix, iy)
             if ni > lim:
                 ix, iy = ix * lim / ni, iy * lim / ni
-            self._integral = np.array((ix, iy))
+            self._integral = (ix, iy)
             fpx = gain * (errx + ix / p.integral_time)
             fpy = gain * (erry + iy / p.integral_time)
         else:
@@ -325,8 +325,8 @@ class WalkingPerson(WalkingIntent):
             if ue > vh:
                 ux -= (ue - vh) * ex
                 uy -= (ue - vh) * ey
-        self._b = np.array((bx, by))
-        self._u = np.array((ux, uy))
+        self._b = (bx, by)
+        self._u = (ux, uy)
         # the felt push (effort) and the smoothed intent
         push = ex * fxs + ey * fys if self._holding else 0.0
         self._push_filt += (1.0 - math.exp(-dt / _FILTER_TIME)) * (push - self._push_filt)
@@ -350,8 +350,8 @@ class WalkingPerson(WalkingIntent):
             side, (x, _) = next(iter(tick["handles"].items()))
             y = _y(side, self.params)
             xx, xy = float(x[0]) + y * ey, float(x[1]) - y * ex
-        bx, by = self._b.tolist()
-        ux, uy = self._u.tolist()
+        bx, by = self._b
+        ux, uy = self._u
         return {
             "v_intended": tick["v_int"],
             "v_user": ex * ux + ey * uy,

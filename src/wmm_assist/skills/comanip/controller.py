@@ -15,7 +15,9 @@ Three parts, one task:
   the eq-3 admittance velocity of the payload-compensated measured force in z (compliance) and
   log the eq-25 demonstrator-force estimate ``f_est(z)``. A step switches when the distance to its
   target is within ``reach_tolerance`` of the step's length; timeout, table contact and
-  abandonment are logged fallbacks (``reached_[<step>_end]``).
+  abandonment are logged fallbacks (``reached_[<step>_end]``). If the co-carrier lets go
+  (fault ``grip_loss``), :class:`~.grip_loss.GripLossReaction` holds the object, lowers it
+  slowly and stops (modes ``grip_hold``, ``grip_lower``, ``grip_rest``).
 
 Frames: world, z up. Positions in the models are displacements from the step's start point (m).
 Forces: the force applied to the robot, N.
@@ -36,12 +38,14 @@ from ...robot.model import N_V, WmmModel
 from ...robot.pinv import WeightedPinv, rim_speed_weights
 from ...robot.spec import ARM_VELOCITY_LIMITS
 from ...safety.comanip import RateLimiter
+from .grip_loss import GRAVITY, GRIP_MODES, WATCHED, GripLossReaction, GripLossReactionParams
 from .inputs import ComanipInputs
 from .model import ComanipModel
 from .params import ControlParams, ReproductionParams
 from .steps import STEPS
 
-_MODE_CODES = {"wait": 0.0, "lift": 1.0, "carry": 2.0, "lower": 3.0, "done": 4.0, "stop": -1.0}
+_MODE_CODES = {"wait": 0.0, "lift": 1.0, "carry": 2.0, "lower": 3.0, "done": 4.0, "stop": -1.0,
+               "grip_hold": 5.0, "grip_lower": 6.0, "grip_rest": 7.0}  # fmt: skip
 
 
 class ComanipController:
@@ -58,12 +62,16 @@ class ComanipController:
     capability : ForceCapability, optional
         Supplies v_N (eq 9) when ``params.null_space``; default: built from ``model`` with the
         paper's Sec 7.3 parameters.
+    grip_loss : GripLossReactionParams, optional
+        Reproduction: detecting the co-carrier letting go and the hold-then-lower (needs the
+        model's mass; default: on).
 
     Attributes
     ----------
     mode : str
         "wait" (demonstration) / "lift", "carry", "lower", "done" (reproduction), or "stop"
-        after a bad measurement (the command ramps to zero and stays there until reset).
+        after a bad measurement (the command ramps to zero and stays there until reset);
+        "grip_hold", "grip_lower", "grip_rest" after the co-carrier let go.
     fault : str
         Why the controller stopped ("" while running).
     events : list of (t, name, detail)
@@ -80,6 +88,7 @@ class ComanipController:
         skill: ComanipModel | None = None,
         reproduction: ReproductionParams | None = None,
         capability=None,
+        grip_loss: GripLossReactionParams | None = None,
     ):
         if not isinstance(model, WmmModel):
             raise ParameterError("model", model, "a WmmModel")
@@ -135,6 +144,12 @@ class ComanipController:
         )
         self.rate_limiter = RateLimiter(self.velocity_limits, alim)
         self.inputs = ComanipInputs(sp)
+        self.grip = None
+        weight = GRAVITY * skill.mass if skill is not None else math.nan
+        if weight > 0.0 and -float(skill.static_load[2]) < weight:
+            self.grip = GripLossReaction(grip_loss or GripLossReactionParams(), weight,
+                                         max(-float(skill.static_load[2]), 0.0),
+                                         self.params.position_gain)  # fmt: skip
         self.reset()
 
     # -- life cycle ------------------------------------------------------------------------
@@ -155,22 +170,13 @@ class ComanipController:
         self._step_start: np.ndarray | None = None
         self._step_t0 = math.nan  # time the step entered
         self._onset_t = math.nan  # time the step's motion began (its clock)
-        self._sig = dict.fromkeys(
-            (
-                "mode",
-                "f_in_z",
-                "f_est",
-                "vx_cmd",
-                "vy_cmd",
-                "vz_cmd",
-                "remaining",
-                "table",
-                "rot_err",
-            ),
-            0.0,
-        )
+        keys = ("mode", "f_in_z", "f_est", "vx_cmd", "vy_cmd", "vz_cmd", "remaining", "table",
+                "rot_err")  # fmt: skip
+        self._sig = dict.fromkeys(keys, 0.0)
         self._f_last = np.zeros(3)
         self.inputs.reset()
+        if self.grip is not None:
+            self.grip.reset()
         self.rate_limiter.reset()
         self._v_nom = np.zeros(1)
 
@@ -183,8 +189,9 @@ class ComanipController:
     # -- the loop --------------------------------------------------------------------------
     def step(self, dt: float, state: RobotState) -> Command:
         """One control period: measurement in, wheel and joint rates out (never NaN)."""
-        dt = positive("dt", dt)
-        if self.mode == "stop":
+        if type(dt) is not float or not 0.0 < dt < math.inf:  # the usual float: no call
+            dt = positive("dt", dt)
+        if self.mode in ("stop", "grip_rest"):
             return self._ramp(dt)
         bad = self.inputs.unusable(state)
         if bad:
@@ -204,13 +211,25 @@ class ComanipController:
         w = state.wrench_world  # None only before the first sample (see _check)
         force = np.zeros(3) if w is None else np.asarray(w[:3], dtype=float)
         self._f_last = force
-        if self.skill is None:
+        if self.grip is not None and self.mode in WATCHED:
+            lin0 = [self._sig[k] for k in ("vx_cmd", "vy_cmd", "vz_cmd")]
+            z_tab = self._z_table if self.params.table else -math.inf
+            if self.grip.watch(t, w, x, lin0, z_tab, self.events) is not None:
+                self.mode, self.fault = "grip_hold", "grip_loss"
+        if self.mode in GRIP_MODES:
+            lin = self.grip.velocity(dt, t, x, force[2], float(state.tool_vel[2]), self.events)
+            self.mode = self.grip.mode
+            if self.mode == "grip_rest":  # released: every rate ramps to zero, then stays there
+                self._ramp_from, self._ramp_t = self._v_last.copy(), 0.0
+                self._sig.update(mode=_MODE_CODES[self.mode], vx_cmd=0.0, vy_cmd=0.0, vz_cmd=0.0)
+                return self._ramp(dt)
+        elif self.skill is None:
             lin = self._demonstration(dt, x, force)
         else:
             lin = self._reproduce(dt, t, x, force)
         lin = _cap_norm(lin, self.params.linear_speed_max)
         omega = self.orientation.step(dt, state.tool_rot, state.tool_vel[3:])
-        self._sig["rot_err"] = float(np.linalg.norm(self.orientation.error_))
+        self._sig["rot_err"] = _norm(self.orientation.error_)
         xdot = np.concatenate((lin, omega))
         J = self.model.jacobian(q, "tool")
         v_n = self._null_velocity(q)
@@ -218,10 +237,10 @@ class ComanipController:
             v = self._pinv.solve(J, xdot, v_n)
         except ParameterError:
             return self._start_stop(state, "singular", dt)
-        ratio = float(np.max(np.abs(v) / self.velocity_limits))
+        ratio = float((np.abs(v) / self.velocity_limits).max())
         if ratio > 1.0:
             v = v / ratio
-        if not np.isfinite(v).all():
+        if not (math.isfinite(v.dot(v)) or np.isfinite(v).all()):  # finite v.v: all finite
             return self._start_stop(state, "non_finite_command", dt)
         v = self.rate_limiter.step(dt, v)  # wheel and joint rates and accelerations
         self._v_last = v
@@ -314,7 +333,7 @@ class ComanipController:
         except ParameterError:  # non-finite state: hold (the checks stop the robot next tick)
             v_ds = np.zeros_like(pos)
         v_nom = self._rate_limit(v_ds, dt)
-        remaining = float(np.linalg.norm(goal - pos)) / float(np.linalg.norm(goal))
+        remaining = _norm(goal - pos) / _norm(goal)
         if mode in ("lift", "lower"):
             # eq 25: the demonstrator force the robot now supplies (logged; the force MAE)
             f_est = self.skill.f_est(mode, d[2])
@@ -378,7 +397,7 @@ class ComanipController:
         v_n = np.zeros(N_V)
         if self.capability is not None:
             v_c = self.capability.null_velocity(q)
-            if np.all(np.isfinite(v_c)):
+            if math.isfinite(v_c.dot(v_c)) or np.isfinite(v_c).all():  # as in step()
                 v_n += v_c
         v_n[4:] += self.params.posture_gain * (self._q0 - q[3:])
         # do not drive a joint that is close to its limit further into it
@@ -389,6 +408,12 @@ class ComanipController:
         return v_n
 
 
+def _norm(v: np.ndarray) -> float:
+    """``np.linalg.norm(v)`` by numpy's own formula for floats, ``sqrt(x . x)`` (the same value)."""
+    x = v.ravel(order="K")
+    return math.sqrt(x.dot(x)) if v.dtype.kind == "f" else float(np.linalg.norm(v))
+
+
 def _cap_norm(v: np.ndarray, cap: float) -> np.ndarray:
-    n = float(np.linalg.norm(v))
+    n = _norm(v)
     return v * (cap / n) if n > cap else v

@@ -14,6 +14,13 @@ from ...safety.comanip import ToolForceLimit, TorqueSaturation
 from ...safety.input import FrozenSignal, SampleValidity, SensorRange, Staleness
 
 
+def _finite(val: np.ndarray) -> bool:
+    """Every entry of a float array finite: a finite ``x . x`` says so in one call; only NaN,
+    inf (or an overflow of absurd values) goes to the element-wise test."""
+    x = val.ravel()
+    return math.isfinite(x.dot(x)) or bool(np.isfinite(x).all())
+
+
 class ComanipInputs:
     """The monitors of one controller, built from its ``ControlParams.safety``."""
 
@@ -45,7 +52,7 @@ class ComanipInputs:
                 return f"malformed_{name}"
             if val.shape != shape:
                 return f"malformed_{name}"
-            if not np.all(np.isfinite(val)):
+            if not _finite(val):
                 return f"non_finite_{name}"
         try:
             t = float(state.t)
@@ -63,7 +70,7 @@ class ComanipInputs:
             return "malformed_wrench"
         if w.shape != (6,):
             return "malformed_wrench"
-        if not np.all(np.isfinite(w)):
+        if not _finite(w):
             return "non_finite_wrench"
         return ""
 

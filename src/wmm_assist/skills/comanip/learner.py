@@ -25,6 +25,7 @@ from ...learning.mixture.springs import StiffnessParams, fit_stiffness
 from .model import ComanipModel, spring_weights
 from .steps import STEPS, SplitParams, StepSplit, _velocity, split_demonstration
 
+_SPRING_DATA = ("displacement", "samples")
 _DS_1D = DSParams(n_components=4)
 _DS_2D = DSParams(n_components=6)
 
@@ -61,6 +62,17 @@ class LearnParams:
         is close to ``K_k (mu_k - z)`` near each centre: zero force at every centre, and the
         least squares of eq 26 leaves ~30 N RMS on a 50 N profile. Widened weights overlap and
         the same eq 26 fits the demonstrated force to ~3-4 N RMS (docs/equations.md).
+    spring_data : str
+        What eq 26's least squares fits. ``"displacement"`` (default): each demonstration's
+        force averaged in ``spring_grid`` equal bins of the step's displacement, a
+        demonstration that ended short holding its last force beyond its end, the
+        demonstrations averaged (:func:`step_force_profile`): every demonstration counts
+        equally at every displacement. ``"samples"``: every time sample is a row (the paper's
+        literal reading), which weights a displacement by how long the demonstrators stayed
+        there and, beyond where most demonstrations ended, follows the one or two that went
+        further (docs/equations.md "Lower-step force (issue 16)").
+    spring_grid : int
+        Bins of the ``"displacement"`` profile (>= 10).
     split : SplitParams
     stride : int
         Keep every ``stride``-th sample (100 Hz recordings: 1).
@@ -74,6 +86,8 @@ class LearnParams:
     mass: float | None = None
     motion: tuple = field(default_factory=lambda: (_DS_1D, _DS_2D, _DS_1D))
     spring_bandwidth: float = 5.0
+    spring_data: str = "displacement"
+    spring_grid: int = 400
     split: SplitParams = field(default_factory=SplitParams)
     stride: int = 1
 
@@ -90,6 +104,10 @@ class LearnParams:
             raise ParameterError("force_column", self.force_column, "a column-name prefix")
         positive_int("stride", self.stride)
         positive("spring_bandwidth", self.spring_bandwidth)
+        if self.spring_data not in _SPRING_DATA:
+            raise ParameterError("spring_data", self.spring_data, f"one of {list(_SPRING_DATA)}")
+        if positive_int("spring_grid", self.spring_grid) < 10:
+            raise ParameterError("spring_grid", self.spring_grid, "an integer >= 10")
         if len(self.motion) != 3 or not all(isinstance(m, DSParams) for m in self.motion):
             raise ParameterError("motion", self.motion, "three DSParams (lift, carry, lower)")
         if self.mass is not None and not (np.isnan(self.mass) or 0.0 < self.mass <= 100.0):
@@ -147,6 +165,48 @@ def step_data(rec: Recording, split: StepSplit, step: str, params: LearnParams |
     if step == "carry":
         return np.column_stack((d[:, :2], vel[:, :2], f[:, :2]))
     return np.column_stack((d[:, 2], vel[:, 2], f[:, 2]))
+
+
+def step_force_profile(positions, forces, direction: float, n_bins: int = 100):
+    """The demonstrations' mean force as a function of a 1-D step's displacement.
+
+    Parameters
+    ----------
+    positions, forces : sequences of arrays, shape (T_i,)
+        Per demonstration the step's displacement from its start (m) and the force (N).
+    direction : float
+        +1 (lift, displacement upward) or -1 (lower): the progress is ``direction * z``.
+    n_bins : int
+        Equal bins of progress from 0 to the largest demonstrated progress.
+
+    Returns
+    -------
+    z, f : arrays, shape (n_bins,)
+        The bin centres as displacements (m) and the mean over the demonstrations of each
+        one's mean force in the bin (N). A demonstration's empty bins are interpolated
+        between its neighbours; beyond its own end it holds its last force (as eq 25 does
+        outside the demonstrated range, :meth:`ComanipModel.f_est`).
+    """
+    if len(positions) != len(forces) or not positions:
+        raise ParameterError("positions", len(positions), f"{len(forces)} arrays (one per force)")
+    sign = 1.0 if float(direction) >= 0.0 else -1.0
+    prog = [sign * np.asarray(p, dtype=float).ravel() for p in positions]
+    top = max(float(np.max(p)) for p in prog)
+    if not top > 0.0:
+        raise LearningError("step_force_profile: the step never moves in its direction")
+    edges = np.linspace(0.0, top, int(n_bins) + 1)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    out = np.zeros(centres.size)
+    for p, f in zip(prog, forces, strict=True):
+        f = np.asarray(f, dtype=float).ravel()
+        if f.shape != p.shape:
+            raise ParameterError("forces", f.shape, f"shape {p.shape} (one per position)")
+        k = np.clip(np.searchsorted(edges, p, side="right") - 1, 0, centres.size - 1)
+        count = np.bincount(k, minlength=centres.size)
+        total = np.bincount(k, weights=f, minlength=centres.size)
+        have = count > 0
+        out += np.interp(centres, centres[have], total[have] / count[have])
+    return sign * centres, out / len(prog)
 
 
 def learn_from_recordings(recordings, params: LearnParams | None = None) -> ComanipModel:
@@ -220,7 +280,12 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         gmms[s] = fit_gmm(X, gp)
         if s != "carry":
             w = spring_weights(gmms[s], params.spring_bandwidth)
-            springs[s] = fit_stiffness(w, X[:, :1], [0], X[:, 2], params.stiffness)
+            if params.spring_data == "samples":
+                z, f = X[:, 0], X[:, 2]
+            else:
+                z, f = step_force_profile([d[:, 0] for d in data[s]], [d[:, 2] for d in data[s]],
+                                          1.0 if s == "lift" else -1.0, params.spring_grid)  # fmt: skip
+            springs[s] = fit_stiffness(w, z[:, None], [0], f, params.stiffness)
     targets = np.array(
         [
             np.mean([d[2] for d in disp["lift"]]),
@@ -236,6 +301,8 @@ def learn_from_recordings(recordings, params: LearnParams | None = None) -> Coma
         "reg_covar": params.gmm.reg_covar,
         "stiffness_ridge": params.stiffness.ridge,
         "spring_bandwidth": params.spring_bandwidth,
+        "spring_data": params.spring_data,
+        "spring_grid": params.spring_grid,
         "residual_rms_N": {s: springs[s].residual_rms for s in ("lift", "lower")},
         "mean_durations_s": {s: float(np.mean(durations[s])) for s in STEPS},
         "motion_components": [m.n_components for m in params.motion],

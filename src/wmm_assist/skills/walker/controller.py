@@ -226,7 +226,8 @@ class WalkerController(DmpModeSteps):
     # -- the tick ------------------------------------------------------------------------------
     def step(self, dt: float, state: RobotState) -> Command:
         """One control tick from the robot's state; the command is always finite and limited."""
-        dt = positive("dt", dt)
+        if type(dt) is not float or not 0.0 < dt < math.inf:  # the usual float: no call
+            dt = positive("dt", dt)
         sig = self._sig
         t, q, ok_q = self._time_and_q(state)
         sample = getattr(state, "wrench", None)
@@ -279,7 +280,9 @@ class WalkerController(DmpModeSteps):
             t = math.nan
         try:
             q = np.asarray(state.q, dtype=float)
-            ok = q.shape == (10,) and bool(np.all(np.isfinite(q)))
+            # a finite q.q means every entry is finite; only NaN/inf (or an overflow of absurd
+            # values) goes to the exact element-wise test
+            ok = q.shape == (10,) and (math.isfinite(q.dot(q)) or bool(np.all(np.isfinite(q))))
         except (TypeError, ValueError, AttributeError):
             q, ok = np.full(10, np.nan), False
         if ok:
@@ -310,9 +313,9 @@ class WalkerController(DmpModeSteps):
         fwx, fwy = float(w[0]), float(w[1])
         # yaw torque about the handle-bar centre (the tool frame), not the sensor origin
         try:
-            p_s = self.robot_model.fk(q, "ft_sensor")[0]
+            sx, sy = self.robot_model.position_xy(q, "ft_sensor")
             tool = np.asarray(state.tool_pos, dtype=float)
-            rx, ry = float(tool[0] - p_s[0]), float(tool[1] - p_s[1])
+            rx, ry = float(tool[0]) - sx, float(tool[1]) - sy
         except (TypeError, ValueError, IndexError, ParameterError):
             rx = ry = math.nan
         tz = float(w[5]) - (rx * fwy - ry * fwx)
@@ -331,19 +334,21 @@ class WalkerController(DmpModeSteps):
         """``M`` (4, 3): base-frame twist of the handle -> wheel rates (eq 2 with the base-only
         weighting, in closed form: :class:`~wmm_assist.robot.base_ik.BaseOnlyIK`)."""
         try:
-            M = self._base_ik.wheel_map(q)
+            rows = self._base_ik.wheel_map_rows(q)
         except ParameterError:
             return
-        if not np.isfinite(M).all():
+        # finiteness on the floats, before the array is made (the same test as on the array)
+        if not all(map(math.isfinite, rows[0] + rows[1] + rows[2] + rows[3])):
             return
-        self._M = M
+        self._M = np.array(rows)
 
     def _wheels(self, v) -> np.ndarray:
         """Wheel rates (4,) rad/s for the base-frame handle twist ``v`` (zero without a map)."""
         if self._M is None:
             return np.zeros(4)
         wheels = self._M @ np.asarray(v, dtype=float)
-        if not np.isfinite(wheels).all():  # unreachable for a finite map; never send NaN
+        # unreachable for a finite map; never send NaN (a finite w.w: every entry finite)
+        if not math.isfinite(wheels.dot(wheels)) and not np.isfinite(wheels).all():
             wheels[:] = 0.0
         return wheels
 

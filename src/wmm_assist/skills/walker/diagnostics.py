@@ -11,6 +11,8 @@ name what does not look like steady walking:
   CVs of about 2-4 % in healthy older adults, higher in fallers);
 - a learned period that disagrees with the velocity's dominant period by more than
   ``max_period_mismatch`` (e.g. a doubled period: two pushes taken as one gait);
+- a walk whose two halves have dominant periods more than ``max_period_mismatch`` apart (a
+  walk at two paces, which one period cannot describe);
 - complete gaits that cover less than ``min_coverage`` of the recording (stretches that are
   not walking, or gaits of another period that the segmentation skipped);
 - more than ``max_still_fraction`` of the recording standing still (stops, an emergency, letting
@@ -112,6 +114,14 @@ def _relative_residual(model: GaitModel) -> float:
     return model.residual / scale if scale > 0 else math.inf
 
 
+def _half_periods(t: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    """The velocity's dominant period (s) in each half of a walk (NaN where none is found)."""
+    tu = np.linspace(t[0], t[-1], t.size)
+    vu = np.interp(tu, t, v)
+    mid = t.size // 2
+    return estimate_period(tu[:mid], vu[:mid]), estimate_period(tu[mid:], vu[mid:])
+
+
 def diagnose_gait(
     recordings: Sequence[Mapping],
     model: GaitModel,
@@ -156,6 +166,14 @@ def diagnose_gait(
                 warn.append(
                     f"{label}: the gaits' period {pm:.2f} s disagrees with the velocity's "
                     f"dominant period {acf:.2f} s by {mismatch:.0%}"
+                )
+        halves = _half_periods(t, v)
+        if all(math.isfinite(h) and h > 0 for h in halves):
+            change = abs(halves[1] - halves[0]) / min(halves)
+            if change > p.max_period_mismatch:
+                warn.append(
+                    f"{label}: the walk changes its period, {halves[0]:.2f} s in its first "
+                    f"half and {halves[1]:.2f} s in its second ({change:.0%}): not one steady gait"
                 )
         coverage = float(np.sum(periods) / duration) if duration else 0.0
         if n and coverage < p.min_coverage:

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...core.errors import RecordingError
+from ...core.errors import LearningError, RecordingError
 from ...io.recording import Recording
 from ...io.schema import validate_recording
-from ...learning.dmp.gait import GaitParams, learn_gait
+from ...learning.dmp.gait import POSITION_KEYS, VELOCITY_KEYS, GaitParams, learn_gait
 from ...learning.dmp.gait_model import GaitModel
 from ...safety.falls import UserProfile
 
@@ -69,7 +69,8 @@ def learn_from_recordings(
     RecordingError
         No recordings, or one that fails validation.
     LearningError
-        Too few gaits found.
+        Too few gaits found (the message names any recording in which the safety layer stopped
+        the walker: only the walking before such a stop is used).
     """
     if isinstance(recordings, Recording | str | Path):
         items: Sequence = [recordings]
@@ -77,11 +78,51 @@ def learn_from_recordings(
         items = list(recordings)
     if not items:
         raise RecordingError("no recordings given to learn the walker gait from")
-    recs = []
-    for item in items:
+    recs, stops = [], []
+    for i, item in enumerate(items):
         rec = item if isinstance(item, Recording) else Recording.load(item)
-        recs.append(validate_recording(rec, kind="walker", purpose="to learn the walker gait"))
-    return learn_gait(recs, params)
+        rec = validate_recording(rec, kind="walker", purpose="to learn the walker gait")
+        cut = _running_part(rec)
+        if cut is None:
+            recs.append(rec)
+            continue
+        t_stop, columns = cut
+        stops.append(f"recording {i} at t = {t_stop:.2f} s")
+        if columns["t"].size >= 8:
+            recs.append(columns)
+    try:
+        if not recs:
+            raise LearningError("found 0 complete gait(s): no recording with a walking walker")
+        return learn_gait(recs, params)
+    except LearningError as exc:
+        if not stops:
+            raise
+        raise LearningError(
+            f"{exc}; the safety layer stopped the walker during the learning walks"
+            f" ({', '.join(stops)}): only the walking before a stop is learned from"
+        ) from exc
+
+
+def _running_part(rec) -> tuple[float, dict[str, np.ndarray]] | None:
+    """``(t_stop, columns before it)`` when the controller's safety layer stopped the walker
+    during ``rec`` (``ctrl_safety_emergency`` > 0.5 or ``ctrl_guard_mode`` >= 1 after the
+    first tick), else None. A stopped walker does not walk the user's gait: its velocity is the
+    brake's, not a gait, so only the walking before the stop is a demonstration."""
+    t = np.asarray(rec["t"], dtype=float)
+    flag = np.zeros(t.size, dtype=bool)
+    if "ctrl_safety_emergency" in rec:
+        flag |= np.nan_to_num(np.asarray(rec["ctrl_safety_emergency"], dtype=float)) > 0.5
+    if "ctrl_guard_mode" in rec:
+        flag[1:] |= np.nan_to_num(np.asarray(rec["ctrl_guard_mode"], dtype=float))[1:] >= 1
+    hit = np.flatnonzero(flag)
+    if hit.size == 0:
+        return None
+    k = int(hit[0])
+    keep = {"t": t[:k]}
+    for key in (*POSITION_KEYS, *VELOCITY_KEYS):
+        if key in rec:
+            keep[key] = np.asarray(rec[key], dtype=float)[:k]
+    return float(t[k]), keep
 
 
 def load_model(path: str | Path) -> GaitModel:
