@@ -174,7 +174,12 @@ def test_closed_loop_grip_loss_1kg_hold_then_lower_to_rest(lab):
 @pytest.mark.slow
 def test_closed_loop_grip_loss_5kg_detected_within_limits(lab):
     rec, ctl = reproduce_with_release(lab, 5.0)
-    t_fault = _event_time(rec, "safety:grip_loss")
+    # the arm cannot hold 5 kg alone: the object falls, and the falling load's catch (about
+    # 180 N) trips the tool-force limit before the support reads as let go (it reads as pressed
+    # down, which is no release): the first stop, whichever it is, comes within 1 s
+    codes = ("safety:grip_loss", "safety:tool_force", "safety:force_step")
+    times = [t for t in (_event_time(rec, c) for c in codes) if not math.isnan(t)]
+    t_fault = min(times, default=math.nan)
     assert RELEASE < t_fault <= RELEASE + 1.0
     assert ctl.fault in ("grip_loss", "tool_force", "force_step")
     _check_limits(rec, ctl)  # every command finite and within the joint limits
