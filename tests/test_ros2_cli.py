@@ -9,11 +9,9 @@ simulated times read from the served side's log.
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -25,7 +23,6 @@ import pytest
 
 pytest.importorskip("cyclonedds", exc_type=ImportError)  # absent, or its libddsc fails
 
-from wmm_assist.backends.ros2.transport import loopback_config  # noqa: E402
 from wmm_assist.experiments.walker_metrics import STILL_SPEED, effort  # noqa: E402
 from wmm_assist.io.recording import Recording  # noqa: E402
 from wmm_assist.runtime.log import read_stream  # noqa: E402
@@ -35,31 +32,6 @@ TIMEOUT = 120.0  # s, the bound on every subprocess (never reached when things w
 GRIP = 7.0  # s of simulated time before the user grips: the controller tares before
 BIAS_FZ = 20.0  # N, the served F/T sensor's bias (sensor frame f_z): the tare must remove it
 SEED = 10  # the walker-dmp experiment's personalisation seed
-
-_start = random.SystemRandom().randrange(1, 233)
-_DOMAINS = (1 + (_start + 97 + i) % 232 for i in itertools.count())
-
-
-@pytest.fixture
-def domain(tmp_path, monkeypatch):
-    """A fresh domain id; CYCLONEDDS_URI (for anything this process starts) loopback-only."""
-    path = tmp_path / "cyclonedds.xml"
-    path.write_text(loopback_config())
-    monkeypatch.setenv("CYCLONEDDS_URI", path.as_uri())
-    return next(_DOMAINS)
-
-
-@pytest.fixture(scope="module")
-def gait_model(tmp_path_factory):
-    """The walker-dmp experiment's learned gait (its learning phase, Algorithm 1)."""
-    from wmm_assist.experiments.walker_dmp.config import DmpConfig
-    from wmm_assist.experiments.walker_dmp.run import learn
-    from wmm_assist.experiments.walker_lab import WalkerLab
-
-    _, model = learn(DmpConfig(), WalkerLab())
-    path = tmp_path_factory.mktemp("gait") / "gait.npz"
-    model.save(path)
-    return path
 
 
 def _wmm(*args: str, log: Path) -> subprocess.Popen:
@@ -200,10 +172,10 @@ def _check_walk(out: dict, ref: dict, walk: float) -> dict[str, float]:
     return rel
 
 
-def test_two_process_walk_matches_the_in_process_walk(tmp_path, gait_model, domain):
+def test_two_process_walk_matches_the_in_process_walk(tmp_path, learned_gait_file, domain):
     walk = 15.0
-    out = _two_process_walk(tmp_path, gait_model, domain, walk)
-    ref = _in_process(gait_model, walk)
+    out = _two_process_walk(tmp_path, learned_gait_file, domain, walk)
+    ref = _in_process(learned_gait_file, walk)
     rel = _check_walk(out, ref, walk)
     # the user's effort: over DDS the loop has a few ms more delay (state published at 100 Hz,
     # commands applied at the next 2 ms physics chunk) and a random phase against the sensor,
@@ -219,13 +191,13 @@ def test_two_process_walk_matches_the_in_process_walk(tmp_path, gait_model, doma
 
 
 @pytest.mark.slow
-def test_full_personalisation_walk(tmp_path, gait_model, domain, capsys):
+def test_full_personalisation_walk(tmp_path, learned_gait_file, domain, capsys):
     """The walker-dmp personalisation walk at full length (3.2 m at 0.174 m/s, about 18.4 s).
     The loop's jitter is printed, not asserted (no timing thresholds in tests: it depends on the
     machine's load; its figure is measured by ``bench/run.py --only realtime_jitter``)."""
     walk = 18.5
-    out = _two_process_walk(tmp_path, gait_model, domain, walk)
-    ref = _in_process(gait_model, walk)
+    out = _two_process_walk(tmp_path, learned_gait_file, domain, walk)
+    ref = _in_process(learned_gait_file, walk)
     rel = _check_walk(out, ref, walk)
     assert abs(rel["force_mean"]) <= 0.15, rel
     with capsys.disabled():
@@ -255,9 +227,9 @@ def _last_command_and_stop(served, t_after: float) -> tuple[float, float, float]
     )
 
 
-def test_killing_the_controller_stops_the_served_robot(tmp_path, gait_model, domain):
+def test_killing_the_controller_stops_the_served_robot(tmp_path, learned_gait_file, domain):
     server = _serve(tmp_path, domain, GRIP + 8.0)
-    robot = _robot(tmp_path, gait_model, domain, 60.0)
+    robot = _robot(tmp_path, learned_gait_file, domain, 60.0)
     try:
         # mid-walk: the user has walked 3 s (the served log, simulated time)
         rec = _wait_for_stream(tmp_path / "served" / "served.arrows", GRIP + 3.0)
@@ -294,9 +266,9 @@ def test_killing_the_controller_stops_the_served_robot(tmp_path, gait_model, dom
     assert np.isfinite(np.asarray(log["ctrl_fx_base"])[-50:]).all()
 
 
-def test_sigint_sends_zero_commands_and_leaves_a_readable_log(tmp_path, gait_model, domain):
+def test_sigint_sends_zero_commands_and_leaves_a_readable_log(tmp_path, learned_gait_file, domain):
     server = _serve(tmp_path, domain, GRIP + 8.0)
-    robot = _robot(tmp_path, gait_model, domain, 60.0)
+    robot = _robot(tmp_path, learned_gait_file, domain, 60.0)
     try:
         rec = _wait_for_stream(tmp_path / "served" / "served.arrows", GRIP + 3.0)
         assert rec["base_vx"][-1] > 0.05, "the walker is not walking"

@@ -11,10 +11,8 @@ and subprocess is bounded. No wall-clock time is asserted, only simulated times 
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -26,7 +24,6 @@ import pytest
 
 pytest.importorskip("cyclonedds", exc_type=ImportError)  # absent, or its libddsc fails
 
-from wmm_assist.backends.ros2.transport import loopback_config  # noqa: E402
 from wmm_assist.experiments.walker_metrics import effort  # noqa: E402
 from wmm_assist.io.recording import Recording  # noqa: E402
 
@@ -35,31 +32,6 @@ GRIP = 4.0  # s of simulated time before the walker user grips: the controller t
 BIAS_FZ = 20.0  # N, the served F/T sensor's bias (sensor frame f_z): the tare must remove it
 SEED = 10  # the walker-dmp experiment's personalisation seed
 COMPARED = ("force_mean", "power_peak", "work_positive", "distance")
-
-_start = random.SystemRandom().randrange(1, 233)
-_DOMAINS = (1 + (_start + 31 + i) % 232 for i in itertools.count())
-
-
-@pytest.fixture
-def domain(tmp_path, monkeypatch):
-    """A fresh domain id; CYCLONEDDS_URI (for anything this process starts) loopback-only."""
-    path = tmp_path / "cyclonedds.xml"
-    path.write_text(loopback_config())
-    monkeypatch.setenv("CYCLONEDDS_URI", path.as_uri())
-    return next(_DOMAINS)
-
-
-@pytest.fixture(scope="module")
-def gait_model(tmp_path_factory):
-    """The walker-dmp experiment's learned gait (its learning phase, Algorithm 1)."""
-    from wmm_assist.experiments.walker_dmp.config import DmpConfig
-    from wmm_assist.experiments.walker_dmp.run import learn
-    from wmm_assist.experiments.walker_lab import WalkerLab
-
-    _, model = learn(DmpConfig(), WalkerLab())
-    path = tmp_path_factory.mktemp("gait") / "gait.npz"
-    model.save(path)
-    return path
 
 
 def _wmm(*args: str, log: Path) -> subprocess.Popen:
@@ -219,13 +191,13 @@ def wait_until_time(robot, t: float, timeout: float) -> bool:
 
 # -- the walker experiment's personalisation walk in two processes ------------------------------
 @pytest.mark.slow
-def test_lockstep_two_process_walk_matches_the_in_process_walk(tmp_path, gait_model, domain):
+def test_lockstep_two_process_walk_matches_the_in_process_walk(tmp_path, learned_gait_file, domain):
     """The walker-dmp personalisation walk (3.2 m at about 0.174 m/s, 18.5 s) over DDS in lock
     step: mean |f_x|, peak power, positive work and distance within 5 % of the in-process walk."""
     walk = 18.5
-    out = _run_pair(tmp_path, domain, "walker", "walker", gait_model,
+    out = _run_pair(tmp_path, domain, "walker", "walker", learned_gait_file,
                     serve_s=GRIP + walk + 5.0, run_s=GRIP + walk, grip=GRIP)  # fmt: skip
-    ref = _in_process_walk(gait_model, walk)
+    ref = _in_process_walk(learned_gait_file, walk)
     rec, rt = out["log"], out["runtime"]
     assert out["serve"]["epoch"] == 0.0 and out["serve"]["lockstep"] is True
     assert rec["t"][-1] >= GRIP + walk - 0.011, "the controller stopped before the walk ended"

@@ -7,11 +7,9 @@ Waits are bounded (``wait_until`` with a timeout, subprocess timeouts); no test 
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
-import random
 import struct
 import subprocess
 import sys
@@ -37,13 +35,9 @@ TS = get_typestore(Stores.ROS2_HUMBLE)
 RELIABLE = QosConfig("reliable", 1)
 TIMEOUT = 20.0  # s, the bound on every wait (never reached when things work)
 
-# domain ids 1..232 (0, ROS's default, is left alone), from a random start, never reused here
-_start = random.SystemRandom().randrange(1, 233)
-_DOMAINS = (1 + (_start + i) % 232 for i in itertools.count())
-
 
 @pytest.fixture
-def domain(tmp_path, monkeypatch):
+def domain(domain_id, tmp_path, monkeypatch):
     """A fresh domain id with CYCLONEDDS_URI pointing at a loopback-only configuration (which
     also traces Cyclone's network set-up to ``tmp_path / 'dds.log'``)."""
     xml = loopback_config().replace(
@@ -55,7 +49,7 @@ def domain(tmp_path, monkeypatch):
     path = tmp_path / "cyclonedds.xml"
     path.write_text(xml)
     monkeypatch.setenv("CYCLONEDDS_URI", path.as_uri())
-    return next(_DOMAINS)
+    return domain_id
 
 
 def _pad(data: bytes) -> bytes:
