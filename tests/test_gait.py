@@ -150,3 +150,48 @@ def test_corrupt_or_mismatched_file_refused(tmp_path):
         GaitModel.load(short)
     with pytest.raises(ModelFileError, match="does not exist"):
         GaitModel.load(tmp_path / "missing.npz")
+
+
+def _ringing_walk(period=1.42, ring=1.2, duration=15.0, dt=0.01, seed=0, load_swing=1.6):
+    """A stiff-armed person: the velocity rings at about ``ring`` s (stronger than the gait, its
+    phase wandering as a ringing excited step by step does), the vertical load follows the
+    gait."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, dt)
+    ph = 2 * np.pi * t / period
+    ring_phase = 2 * np.pi * t / ring + np.cumsum(rng.normal(0.0, 0.05, t.size))  # not locked
+    v = 0.4 + 0.03 * np.sin(ph) + 0.09 * np.sin(ring_phase) + rng.normal(0, 0.005, t.size)
+    fz = -7.0 - load_swing * np.sin(ph + 0.3) + rng.normal(0.0, 0.3, t.size)
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)])
+    return {"t": t, "x": x, "x_dot": v, "fz": fz}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_clearer_load_channel_gives_the_period(seed):
+    rec = _ringing_walk(seed=seed)
+    alone = segment_gaits(rec["t"], rec["x"], rec["x_dot"])
+    assert alone.period_acf == pytest.approx(1.2, rel=0.06)  # the ringing, not the gait
+    both = segment_gaits(rec["t"], rec["x"], rec["x_dot"], load=rec["fz"])
+    assert both.period_acf == pytest.approx(1.42, rel=0.02)
+    # learn_gait reads the load from the recording's fz column: its gaits are checked against
+    # the load's period (the cut itself stays at velocity minima, docs/equations.md)
+    no_load = {k: v for k, v in rec.items() if k != "fz"}
+    with_load, without = learn_gait([rec]), learn_gait([no_load])
+    assert np.all(np.abs(with_load.periods - 1.42) < 0.3 * 1.42)
+    assert np.all(np.abs(without.periods - 1.2) < 0.3 * 1.2)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_load_of_noise_leaves_the_velocity_period(seed):
+    rec = walk(2.25, seed=seed)
+    noise = np.random.default_rng(seed).normal(-10.0, 1.0, rec["t"].size)
+    a = segment_gaits(rec["t"], rec["x"], rec["x_dot"])
+    b = segment_gaits(rec["t"], rec["x"], rec["x_dot"], load=noise)
+    assert b.period_acf == a.period_acf
+    np.testing.assert_array_equal(a.bounds, b.bounds)
+
+
+def test_load_of_the_wrong_length_is_refused():
+    rec = walk(2.25)
+    with pytest.raises(ParameterError, match="load"):
+        segment_gaits(rec["t"], rec["x"], rec["x_dot"], load=np.zeros(5))

@@ -30,10 +30,9 @@ SEEDS = range(10)
 #: (``ComanipConfig(seed=S)``, the learned-DS reproduction, eq 26 on the demonstrations' force by
 #: displacement; measured on 2 cores with the working tree of this session, helper H5).
 #: Before the displacement fit 18 of 30 runs missed the force MAE in the lower step (0.10-0.56).
-#: Seed 9 at 5 kg: the lower's eq-25 fit is 3.5 N off at its clamped deep end.
-KNOWN_SHORT: dict[tuple[int, str, str], float] = {
-    (9, "5kg", "force_mae_rel"): 0.0945,
-}
+#: Empty since 0.4.0: seed 9 at 5 kg (0.0945 in 0.3.0, the lower's eq-25 fit 3.5 N off at its
+#: clamped deep end) measures 0.082 with the finite-time arrival (ReproductionParams.min_speed).
+KNOWN_SHORT: dict[tuple[int, str, str], float] = {}
 
 
 @pytest.fixture(scope="module")

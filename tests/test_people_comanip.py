@@ -1,5 +1,8 @@
 """Task plan, demonstrator and co-carrier of the co-manipulation demonstrations."""
 
+import math
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -264,3 +267,32 @@ def test_reference_needs_a_start():
         demo.reference(1.0)
     with pytest.raises(ParameterError, match="robot_state.position"):
         demo.step(0.0, 0.01, (np.full(3, np.inf), np.zeros(3)))
+
+
+@pytest.mark.parametrize("moving_until", [0.0, 2.0])
+def test_cocarrier_waits_for_the_carry_before_lowering(moving_until):
+    """Following in x, y: the plan's lower starts only once the object rests horizontally."""
+    plan = TaskPlan.nominal()
+    t_lower, t_end = plan.step_bounds("lower")
+    p = CoCarrierParams(follow_axes=(True, True, False), support="always", delay=0.0)
+    co = CoCarrier(p, plan=plan)
+    co.reset(0, start=np.array([1.0, 0.0, 0.75]))
+    dt = 0.01
+    x = np.array([1.0, 0.0, 0.75])
+    z_ref = []
+    for i in range(int((t_end + moving_until + 1.0) / dt)):
+        t = i * dt
+        v = np.array([0.1, 0.0, 0.0]) if t < t_lower + moving_until else np.zeros(3)
+        z_ref.append((t, co.step(t, dt, (x, v)).log["p_ref"][2]))
+        x = x + v * dt
+    z_carry = next(z for t, z in z_ref if t >= t_lower - 0.1)
+    first_lower = next(t for t, z in z_ref if t >= t_lower - 0.1 and z < z_carry - 1e-6)
+    # the lower starts when the object stops (or on time if it already rests)
+    assert first_lower == pytest.approx(t_lower + moving_until, abs=0.05)  # min-jerk onset
+    # without waiting, the plan's own timing
+    co2 = CoCarrier(replace(p, wait_speed=math.inf), plan=plan)
+    co2.reset(0, start=np.array([1.0, 0.0, 0.75]))
+    moving = (x, np.array([0.1, 0.0, 0.0]))
+    assert co2.step(t_lower + 0.5, dt, moving).log["p_ref"][2] < z_carry - 1e-3
+    with pytest.raises(ParameterError, match="wait_speed"):
+        CoCarrierParams(wait_speed=0.0)

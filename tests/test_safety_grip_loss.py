@@ -192,3 +192,30 @@ def test_closed_loop_grip_loss_5kg_detected_within_limits(lab):
 def test_closed_loop_grip_loss_5kg_object_not_dropped(lab):
     rec, ctl = reproduce_with_release(lab, 5.0)
     assert -np.min(np.asarray(rec["tool_vz"])) <= 0.1
+
+
+def test_the_arm_alone_holds_at_most_about_2_kg_at_the_start_pose():
+    """Why a 3 or 5 kg object cannot be held after a release (docs/safety.md, NOT covered):
+    joint 2's static torque, the arm's own weight plus the object's, against its 40 N m limit,
+    from the model (MuJoCo's bias forces for the arm, J^T F for the object)."""
+    import mujoco
+
+    from wmm_assist.robot import presets
+    from wmm_assist.robot.capability import payload_torques
+    from wmm_assist.robot.model import WmmModel
+    from wmm_assist.safety.comanip import TorqueSaturationParams
+    from wmm_assist.sim.scene import Scene, SceneConfig
+
+    q = presets.q_full(presets.COMANIP_ARM_Q)
+    scene = Scene(SceneConfig(end_effector="attachment"))
+    scene.data.qpos[:10] = q
+    mujoco.mj_forward(scene.model, scene.data)
+    arm = scene.data.qfrc_bias[scene.arm_dof]
+    per_kg = payload_torques(WmmModel(), q, 1.0)
+    limit = TorqueSaturationParams().limits[1]
+    np.testing.assert_allclose(payload_torques(WmmModel(), q, 5.0), 5.0 * per_kg, rtol=1e-9)
+    holdable = (limit - abs(arm[1])) / abs(per_kg[1])
+    assert 1.5 < holdable < 2.5  # 2.2 kg
+    for mass in (3.0, 5.0):
+        assert abs(arm[1] + mass * per_kg[1]) > limit
+    assert abs(arm[1] + 1.0 * per_kg[1]) < limit

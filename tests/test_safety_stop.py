@@ -52,7 +52,7 @@ def test_brake_profile_declared(v0, dt):
     assert t <= b.max_stop_time + dt + 1e-9  # commanded standstill within 100 ms
     lin = math.hypot(v0[0], v0[1])
     if lin / b.decel_linear <= b.max_stop_time and abs(v0[2]) / b.decel_yaw <= lin / b.decel_linear:
-        # within the linear deceleration bound (3 m/s^2) up to the first tick
+        # within the linear deceleration bound (decel_linear) up to the first tick
         assert T == pytest.approx(max(lin / b.decel_linear, dt))
 
 

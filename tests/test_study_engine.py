@@ -20,7 +20,7 @@ from wmm_assist.core.errors import ParameterError
 from wmm_assist.study import Goal, StudyError, run_study, summarize
 from wmm_assist.study.report import person_badness, rank_worst
 from wmm_assist.study.store import rows_table
-from wmm_assist.study.summary import metric_stats
+from wmm_assist.study.summary import check_goals, metric_stats
 from wmm_assist.study.synthetic import step_metrics, step_response
 
 QUIET = {"progress": False, "report": False}
@@ -238,3 +238,33 @@ def test_command_line_exit_codes(tmp_path, capsys):
     assert "--resume" in capsys.readouterr().err
     assert main([*args, "--resume"]) == 0
     assert main(["synthetic", "--users", "0", "--out", str(tmp_path / "t")]) == 2  # usage error
+
+
+def test_metric_stats_counts_infinities_instead_of_dropping_them():
+    """A step that never ended has an infinite target error: it must fail a max goal."""
+    x = [0.01] * 198 + [math.inf, math.nan]
+    s = metric_stats(x)
+    assert s["n"] == 199 and s["n_inf"] == 1 and s["n_nan"] == 1
+    assert s["max"] == math.inf and s["mean"] == math.inf
+    assert s["median"] == pytest.approx(0.01) and s["p90"] == pytest.approx(0.01)
+    assert s["p99"] == pytest.approx(0.01)  # position 0.99 * 198 = 196.02: both neighbours finite
+    assert metric_stats([0.0] * 9 + [math.inf])["p95"] == math.inf  # touches the infinity
+    assert math.isnan(metric_stats([-math.inf, math.inf])["mean"])
+    goals = check_goals({"m": s}, [Goal("m", "max", "<=", 0.07)])
+    assert goals[0]["met"] is False and goals[0]["actual"] == math.inf
+    # finite-only inputs are unchanged
+    y = np.random.default_rng(1).normal(size=57)
+    t = metric_stats(y)
+    assert t["n_inf"] == 0
+    for key, q in (("p10", 10), ("p90", 90), ("p95", 95), ("p99", 99), ("median", 50)):
+        assert t[key] == float(np.percentile(y, q))
+
+
+def test_an_infinite_value_ranks_worst():
+    """The person whose step never ended (target error inf) is the first one re-run."""
+    goals = [Goal("m", "max", "<=", 0.07)]
+    rows = [{"person": i, "scenario": "a", "status": "ok", "m": v}
+            for i, v in enumerate([0.01, 0.5, math.inf, math.nan])]  # fmt: skip
+    assert person_badness(rows[2:3], goals) == (0, 1, math.inf)
+    assert person_badness(rows[3:4], goals) == (0, 0, 0.0)
+    assert rank_worst(rows, goals, 5) == [2, 1]

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wmm_assist.study import metrics_comanip as mc
 from wmm_assist.study import metrics_walker as mw
@@ -134,3 +136,30 @@ def test_comanip_table_aware_goal():
 def test_reached_by_skill():
     assert mc.reached_by_skill({"lift_end": "x", "lift": "reached", "carry": "timeout"}) == 1 / 3
     assert mc.reached_by_skill({s: "reached" for s in mc.STEPS}) == 1.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    periods=st.lists(st.floats(0.8, 3.0), min_size=2, max_size=4),
+    lead=st.floats(0.0, 2.0),
+)
+def test_walked_period_pools_the_completed_cycles(periods, lead):
+    """Walks with known cycle lengths: the pooled mean of the cycles between first and last
+    cycle start, whatever the lead-in before the first start."""
+    dt = 0.01
+    recs, cycles = [], []
+    for k, T in enumerate(periods):
+        n_cycles = 3 + k  # walks of different lengths: pooled by cycles, not by walk
+        t = np.arange(0.0, lead + n_cycles * T + 0.5, dt)
+        cyc = np.floor(np.clip(t - lead, 0.0, None) / T + 1e-9)
+        cyc[t < lead] = 0.0
+        recs.append({"t": t, "user_gait_cycle": cyc})
+        starts = np.flatnonzero(np.diff(cyc) > 0) + 1
+        cycles.append((t[starts[-1]] - t[starts[0]], starts.size - 1))
+    expected = sum(a for a, _ in cycles) / sum(b for _, b in cycles)
+    got = mw.walked_period(recs)
+    assert got == pytest.approx(expected, rel=1e-12)
+    # and it is the weighted mean of the true periods up to the 0.01 s sampling
+    true = sum(T * n for T, (_, n) in zip(periods, cycles, strict=True)) / sum(n for _, n in cycles)
+    assert abs(got - true) <= 2 * dt
+    assert math.isnan(mw.walked_period([{"t": np.arange(3.0), "user_gait_cycle": np.zeros(3)}]))

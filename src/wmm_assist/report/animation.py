@@ -29,12 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.constants import GRAVITY
+
 FPS = 1.5  # frames per simulated second
 MAX_FRAMES = 36
 PLAYBACK_FPS = 6.0  # the GIF plays at 4x real time
 WIDTH, HEIGHT = 360, 240
 FORCE_SCALE = 0.02  # m of arrow per N
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)

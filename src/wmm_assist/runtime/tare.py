@@ -39,12 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.constants import GRAVITY
 from ..core.errors import ParameterError, WmmAssistError
 from ..core.types import Command, Robot, RobotState, WrenchSample
 from ..core.validation import finite_array, in_range, nonnegative, positive, positive_int
 from ..robot.spec import RobotSpec
-
-GRAVITY = 9.81
 
 
 class TareError(WmmAssistError):

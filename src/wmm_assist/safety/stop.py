@@ -7,7 +7,7 @@ the first braking tick has ``tau = dt``), with one stop time for all axes,
     T = min(max(|v0_xy| / decel_linear, |omega0| / decel_yaw, dt), max_stop_time),
 
 so the direction of motion never changes (all axes scaled by the same factor in [0, 1], going
-down monotonically), the deceleration is ``decel_linear`` (3 m/s^2, the base's protective stop)
+down monotonically), the deceleration is ``decel_linear`` (6.5 m/s^2, the base's protective stop)
 unless that would take longer than ``max_stop_time`` (0.09 s: commanded standstill within
 100 ms of the tick a fault is detected), and the last value is exactly zero. Sensor-fault
 stops and emergencies use the same profile; emergencies also set the command's protective-stop
@@ -51,7 +51,7 @@ class StopState(IntEnum):
 @dataclass(frozen=True)
 class BrakeParams:
     """``decel_linear`` (m/s^2), ``decel_yaw`` (rad/s^2), ``max_stop_time`` (s); see the
-    module docstring. Defaults 3 m/s^2 (:data:`EMERGENCY_DECEL`), 6 rad/s^2, 0.09 s."""
+    module docstring. Defaults 6.5 m/s^2 (:data:`EMERGENCY_DECEL`), 6 rad/s^2, 0.09 s."""
 
     decel_linear: float = EMERGENCY_DECEL
     decel_yaw: float = 6.0

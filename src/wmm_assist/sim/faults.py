@@ -31,13 +31,13 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..core.constants import GRAVITY
 from ..core.errors import ConfigError, ParameterError
 from ..core.types import WrenchSample
 from ..core.validation import nonnegative, positive_int
 from .sensor import SimulatedFTSensor
 
 KINDS = ("nan_burst", "dropout", "freeze", "saturate", "bias_drift", "sign_flip", "step", "bag")
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)

@@ -65,7 +65,7 @@ def study_command(
         table.add_column(col)
     for g in summary["goals"]:
         status = {True: "[green]met", False: "[red]NOT met", None: "not computed"}[g["met"]]
-        actual = "-" if g["actual"] is None else f"{g['actual']:.4g}"
+        actual = "-" if g["actual"] is None else f"{g['actual']:.4g}"  # inf printed as inf
         table.add_row(g["metric"], f"{g['stat']} {g['op']} {g['value']:g}", actual, status)
     console.print(table)
     console.print(

@@ -167,3 +167,19 @@ def resume_overshoot(t, vx, t_resume: float, v_intended: float, t_to: float = ma
     if tt.size == 0 or v_intended <= 0:
         return math.nan
     return float(max(0.0, np.max(v) / v_intended - 1.0))
+
+
+def walked_period(recordings) -> float:
+    """The mean period (s) of the gait cycles the simulated person completed in ``recordings``
+    (each with columns ``t`` and ``user_gait_cycle``): the time from each walk's first to its
+    last cycle start, over the number of cycles between them, pooled. It is the reference an
+    estimator from those walks can reach: the person's true mean period differs from it by
+    their own walk-to-walk and stride-to-stride variability. NaN if no walk has two starts."""
+    total, cycles = 0.0, 0
+    for rec in recordings:
+        t = np.asarray(rec["t"], dtype=float)
+        starts = np.flatnonzero(np.diff(np.asarray(rec["user_gait_cycle"], dtype=float)) > 0) + 1
+        if starts.size > 1:
+            total += float(t[starts[-1]] - t[starts[0]])
+            cycles += starts.size - 1
+    return total / cycles if cycles else math.nan

@@ -64,13 +64,15 @@ def write_report(
 # -- ranking ---------------------------------------------------------------------------------
 def person_badness(rows: Sequence[dict[str, Any]], goals: Sequence[Goal]) -> tuple[int, int, float]:
     """(failed scenarios, goal thresholds missed, summed relative shortfall) for one person's
-    rows; larger is worse. Each goal's threshold is applied to the person's own value."""
+    rows; larger is worse. Each goal's threshold is applied to the person's own value (an
+    infinite one, e.g. the target error of a step that never ended, misses by an infinite
+    shortfall; NaN, undefined, is skipped)."""
     failed = sum(r["status"] != "ok" for r in rows)
     missed, shortfall = 0, 0.0
     for g in goals:
         for r in rows:
             v = r.get(g.metric)
-            if r["status"] != "ok" or v is None or not math.isfinite(v):
+            if r["status"] != "ok" or v is None or math.isnan(v):
                 continue
             if not g.met(v):
                 missed += 1
@@ -150,7 +152,7 @@ def _fmt(v: Any) -> str:
     if v is None:
         return "-"
     if isinstance(v, float):
-        return "nan" if not math.isfinite(v) else f"{v:.4g}"
+        return f"{v:.4g}"  # nan, inf and -inf as such
     return str(v)
 
 

@@ -1,9 +1,12 @@
 """The study's summary: per-metric statistics over the population, and the goals checked.
 
-For each metric (every float column of ``results.parquet``), over the finite values of the rows
-with ``status == "ok"`` of the scenarios that report the metric: ``median``, ``mean``, ``p10``, ``p90``, ``p95``, ``p99`` (numpy's linear
-interpolation between order statistics), ``min``, ``max``, ``n`` (finite values used) and
-``n_nan`` (such rows where the metric is NaN, i.e. undefined for that person).
+For each metric (every float column of ``results.parquet``), over the non-NaN values of the
+rows with ``status == "ok"`` of the scenarios that report the metric: ``median``, ``mean``,
+``p10``, ``p90``, ``p95``, ``p99`` (numpy's linear interpolation between order statistics; an
+interpolation that touches an infinite value is that infinity), ``min``, ``max``, ``n`` (values
+used), ``n_inf`` (of them infinite: e.g. the target error of a step that never ended, which must
+fail a "max" goal, not vanish from it) and ``n_nan`` (rows where the metric is NaN, i.e.
+undefined for that person).
 """
 
 from __future__ import annotations
@@ -21,23 +24,36 @@ PERCENTILES = {"p10": 10.0, "p90": 90.0, "p95": 95.0, "p99": 99.0}
 
 
 def metric_stats(values: Sequence[float] | np.ndarray) -> dict[str, float | int]:
-    """Statistics of the finite entries of ``values`` (NaN statistics and ``n = 0`` if none)."""
+    """Statistics of the non-NaN entries of ``values``, infinities included (module docstring;
+    NaN statistics and ``n = 0`` if none)."""
     x = np.asarray(values, dtype=float)
-    finite = x[np.isfinite(x)]
+    used = np.sort(x[~np.isnan(x)])
     out: dict[str, float | int] = {}
-    if finite.size == 0:
+    if used.size == 0:
         for key in ("median", "mean", *PERCENTILES, "min", "max"):
             out[key] = math.nan
     else:
-        out["median"] = float(np.median(finite))
-        out["mean"] = float(np.mean(finite))
+        out["median"] = _quantile(used, 50.0)
+        with np.errstate(invalid="ignore"):
+            mean = float(np.mean(used))
+        out["mean"] = mean if not math.isnan(mean) else math.nan  # +inf and -inf: undefined
         for key, q in PERCENTILES.items():
-            out[key] = float(np.percentile(finite, q))
-        out["min"] = float(np.min(finite))
-        out["max"] = float(np.max(finite))
-    out["n"] = int(finite.size)
+            out[key] = _quantile(used, q)
+        out["min"] = float(used[0])
+        out["max"] = float(used[-1])
+    out["n"] = int(used.size)
+    out["n_inf"] = int(np.count_nonzero(np.isinf(used)))
     out["n_nan"] = int(np.count_nonzero(np.isnan(x)))
     return out
+
+
+def _quantile(sorted_values: np.ndarray, q: float) -> float:
+    """numpy's linear percentile of sorted values, with inf where it touches an infinity."""
+    pos = q / 100.0 * (sorted_values.size - 1)
+    lo, hi = sorted_values[math.floor(pos)], sorted_values[math.ceil(pos)]
+    if math.isinf(lo) or math.isinf(hi):
+        return float(hi if math.isinf(hi) and (hi > 0 or not math.isinf(lo)) else lo)
+    return float(np.percentile(sorted_values, q))
 
 
 def metric_names(results: pa.Table) -> list[str]:
@@ -81,7 +97,7 @@ def check_goals(summary: Mapping[str, Any], goals: Sequence[Goal]) -> list[dict[
                 "stat": g.stat,
                 "op": g.op,
                 "value": g.value,
-                "actual": actual if math.isfinite(actual) else None,
+                "actual": None if math.isnan(actual) else actual,  # inf stays (null in JSON)
                 "met": g.met(actual) if isinstance(stats, Mapping) and stats["n"] else None,
             }
         )

@@ -12,8 +12,9 @@ Scenarios (one results row each; times in s from the run's start):
 
 - ``learn``: ``n_demos`` walks of ``demo_duration`` under the learning-phase admittance
   (seeds differ: stride variability, noise, walk-to-walk variation), Algorithm 1 ->
-  ``gait_period_rel_error`` against the person's true mean period, ``loop_phase_margin_deg``
-  of the linearised loop with the person's arm;
+  ``gait_period_rel_error`` against the person's true mean period (``..._walks_...``: against
+  the learning walks' own, ``metrics_walker.walked_period``), ``loop_phase_margin_deg`` of the
+  linearised loop with the person's arm;
 - ``vac_walk`` / ``dmp_walk``: ``walk_duration`` with the VAC alone / the DMP on the VAC, same
   seed; effort over ``[settle_time, walk_duration]`` (equal time) -> ``force_reduction``,
   ``power_peak_reduction``, ``work_reduction``, ``pull_work_fraction``, ``pull_min_N``,
@@ -216,6 +217,7 @@ def _run_person(cfg: dict[str, Any], person, ctx: PersonContext, plan: FaultPlan
             "scenario": "learn",
             "gait_period_s": model.t_demo,
             "gait_period_rel_error": mw.rel_error(model.t_demo, T),
+            "gait_period_walks_rel_error": mw.rel_error(model.t_demo, mw.walked_period(demos)),
             "gait_speed_rel_error": mw.rel_error(model.m_dot_ave, person.mean_speed),
             "loop_phase_margin_deg": loop["loop_phase_margin_deg"],
         }

@@ -40,6 +40,7 @@ from typing import Literal
 
 import numpy as np
 
+from ...core.constants import GRAVITY
 from ...core.errors import ParameterError, WmmAssistError
 from ...core.types import Command, RobotState, WrenchSample
 from ...core.validation import finite_array, positive
@@ -49,8 +50,6 @@ from . import convert
 from .config import Ros2Config
 from .messages import Clock, Float64MultiArray, JointState, Odometry, Twist, WrenchStamped
 from .transport import Node, wait_until
-
-GRAVITY = 9.81
 
 
 class StateUnavailable(WmmAssistError):

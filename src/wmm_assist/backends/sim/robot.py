@@ -10,11 +10,12 @@ velocity limits (scaled uniformly), joint position limits (the joint reference s
 A command with NaN or inf is refused (:class:`ParameterError`) and nothing moves.
 
 Emergency deceleration: a command with ``emergency=True`` asks for the base's protective stop.
-:class:`SimRobot` then raises the wheel-acceleration limit to ``emergency_accel_limit``
-(default :data:`EMERGENCY_DECEL` = 3 m/s^2 straight-line, a typical braking deceleration of a
-mecanum base on indoor floors, against the normal 1 m/s^2 comfort limit) for that command, but
-only while the command slows the wheels down (``|w_cmd| <= |w_now|``, max norm); a command that
-speeds them up keeps the normal limit. A real driver maps the flag to the base's protective stop.
+:class:`SimRobot` then raises the wheel-acceleration limit to :meth:`SimRobot.protective_decel`
+(default :data:`EMERGENCY_DECEL` = 6.5 m/s^2 straight-line, against the normal 1 m/s^2 comfort
+limit, lowered to the tip-over deceleration of the present pose and payload over
+``tip_margin``) for that command, but only while the command slows the wheels down
+(``|w_cmd| <= |w_now|``, max norm); a command that speeds them up keeps the normal limit. A real
+driver maps the flag to the base's protective stop.
 
 Command watchdog (:mod:`wmm_assist.runtime.watchdog`): with no new :meth:`SimRobot.send` for more
 than ``watchdog.timeout_s`` (default 50 ms) of simulated time, the robot replaces the held
@@ -32,17 +33,19 @@ from operator import sub, truediv
 import mujoco
 import numpy as np
 
+from ...core.constants import GRAVITY
+from ...core.errors import ParameterError
 from ...core.types import Command, RobotState
 from ...core.validation import finite_array, positive
 from ...robot.mecanum import MecanumKinematics
 from ...robot.spec import ARM_VELOCITY_LIMITS
+from ...robot.tipping import TIP_MARGIN, tip_over_decel
 from ...runtime.watchdog import DEFAULT_WATCHDOG, CommandWatchdog, WatchdogConfig
 from ...safety.limits import EMERGENCY_DECEL
 from ...sim.scene import Scene
 from ...sim.sensor import SimulatedFTSensor
 
 _SITE = mujoco.mjtObj.mjOBJ_SITE
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,10 @@ class SimRobot:
         (rad/s^2), never below the normal limit.
     watchdog : WatchdogConfig or None
         The command watchdog (default: 50 ms, emergency stop); None turns it off.
+    tip_margin : float
+        The protective stop decelerates at most at the tip-over deceleration over this margin
+        (:func:`~wmm_assist.robot.tipping.tip_over_decel`, default :data:`TIP_MARGIN` = 1.2);
+        see :meth:`protective_decel`.
 
     Attributes
     ----------
@@ -79,6 +86,7 @@ class SimRobot:
         sensor: SimulatedFTSensor | None = None,
         emergency_decel: float = EMERGENCY_DECEL,
         watchdog: WatchdogConfig | None = DEFAULT_WATCHDOG,
+        tip_margin: float = TIP_MARGIN,
     ):
         self.scene = scene
         self.model, self.data = scene.model, scene.data
@@ -87,10 +95,12 @@ class SimRobot:
         self.servo = ServoConfig()
         self.wheel_speed_limit = scene.config.spec.base.wheel_speed_limit
         self.wheel_accel_limit = scene.config.spec.base.wheel_accel_limit
-        radius = scene.config.spec.base.wheel_radius
+        radius = self._radius = scene.config.spec.base.wheel_radius
         self.emergency_accel_limit = max(
             positive("emergency_decel", emergency_decel) / radius, self.wheel_accel_limit
         )
+        self.tip_margin = positive("tip_margin", tip_margin)
+        self._base_body = scene.body["base"]
         self.arm_speed_limits = np.asarray(ARM_VELOCITY_LIMITS)
         m = self.model
         self._qlo = np.full(7, -np.inf)
@@ -166,6 +176,31 @@ class SimRobot:
     def t(self) -> float:
         return float(self.data.time)
 
+    def protective_decel(self, direction=None) -> float:
+        """The straight-line deceleration (m/s^2) of a protective stop from the present motion:
+        ``emergency_decel``, lowered to the tip-over deceleration along the base's direction of
+        motion (or ``direction`` (2,), base frame) with its centre of mass now (payload
+        included) over ``tip_margin``, and never below the normal acceleration limit (which is
+        all it gets with the centre of mass outside the wheels)."""
+        b = self.scene.config.spec.base
+        if direction is None:
+            tx, ty, _ = self.base.F.dot(self._wheel_now).tolist()
+        else:
+            tx, ty = (float(v) for v in direction)
+        x, y, yaw = self._qpos[:3].tolist()
+        wx, wy, wz = self.data.subtree_com[self._base_body].tolist()
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = wx - x, wy - y
+        com = (c * dx + s * dy, -s * dx + c * dy, wz)
+        try:
+            a_tip = tip_over_decel(com, (tx, ty), b.half_wheelbase, b.half_track)
+        except ParameterError:  # the centre of mass outside the wheels: no harder than normal
+            a_tip = 0.0
+        r = self._radius
+        return max(
+            self.wheel_accel_limit * r, min(self.emergency_accel_limit * r, a_tip / self.tip_margin)
+        )
+
     # -- commands ------------------------------------------------------------------------------
     def send(self, command: Command) -> None:
         w = finite_array("command.wheel_rates", command.wheel_rates, (4,))
@@ -217,7 +252,8 @@ class SimRobot:
         dw = list(map(sub, w_cmd, w_now))
         limit = self.wheel_accel_limit
         if self._emergency and max(map(abs, w_cmd)) <= max(map(abs, w_now)):
-            limit = self.emergency_accel_limit  # a protective stop: only while slowing down
+            # a protective stop: only while slowing down, and never faster than tips the robot
+            limit = self.protective_decel() / self._radius
         step = limit * dt * n_steps
         peak = max(map(abs, dw))
         if peak > step:

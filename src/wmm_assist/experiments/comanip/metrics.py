@@ -14,6 +14,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ...core.constants import GRAVITY
 from ...io.recording import Recording
 from ...skills.comanip import STEPS
 from . import step_metrics as _steps
@@ -32,7 +33,6 @@ __all__ = [
 ]
 
 _GRID = 101
-GRAVITY = 9.81  # m/s^2, as the simulated people use
 
 
 def _resample(x: np.ndarray, n: int = _GRID) -> np.ndarray:

@@ -10,6 +10,7 @@ import numpy as np
 
 from ...backends.sim.robot import SimRobot
 from ...backends.sim.runner import Contact, Simulation
+from ...core.constants import GRAVITY
 from ...io.recording import Recording
 from ...robot.model import WmmModel
 from ...robot.presets import COMANIP_ARM_Q, q_full
@@ -19,7 +20,6 @@ from ...sim.people.demonstrator import Demonstrator, DemonstratorParams
 from ...sim.scene import ObjectConfig, Scene, SceneConfig
 from ...skills.comanip import ComanipController, ComanipModel, ControlParams, ReproductionParams
 from .config import ComanipConfig
-from .metrics import GRAVITY
 
 
 @dataclass

@@ -158,7 +158,6 @@ def _brake_bound(m: dict, options, robot: SimRobot) -> float:
     trigger, one control tick (0.01 s) and the sensor latency."""
     if not options.emergency_brake:
         return math.nan
-    radius = robot.scene.config.spec.base.wheel_radius
-    decel = min(options.emergency_decel, robot.emergency_accel_limit * radius)
+    decel = min(options.emergency_decel, robot.protective_decel(direction=(1.0, 0.0)))
     latency = robot.sensor.config.latency_s
     return brake_stop_bound(m.get("speed_at_trigger_mps", math.nan), decel, 0.01, latency)

@@ -22,7 +22,7 @@ from ...core.validation import finite_array, in_range, positive, positive_int
 from .dmp import DmpParams, default_basis, design_matrix
 from .fit import fit_weights, forcing_targets
 from .gait_model import GaitModel
-from .gait_period import find_boundaries, moving_average, period_nsdf, steady_start
+from .gait_period import find_boundaries, moving_average, period_clarity, steady_start
 
 POSITION_KEYS = ("x", "base_x", "tool_x")
 VELOCITY_KEYS = ("x_dot", "base_vx", "tool_vx")
@@ -157,30 +157,44 @@ def estimate_period(
     return _period(t, v, steady_start(v, steady_level), min_period, max_period, harmonic_ratio)
 
 
-def _period(t, v, i0: int, min_period, max_period, harmonic_ratio) -> float:
+def _period(t, v, i0: int, min_period, max_period, harmonic_ratio, load=None) -> float:
+    """The velocity's period; with ``load`` (the vertical force, N, like ``v``), the period of
+    the clearer of the two (docs/equations.md, "Gait period and segmentation")."""
     dt = (t[-1] - t[0]) / (t.size - 1)
-    y = v[i0:]
-    if not np.std(v) > 1e-6 * max(abs(float(v.mean())), 1e-3) or y.size < 3:
+    if not np.std(v) > 1e-6 * max(abs(float(v.mean())), 1e-3) or v.size - i0 < 3:
         raise LearningError("the velocity is constant: no gait to detect")
+    args = (dt, min_period, max_period, harmonic_ratio)
+    period, clarity = _period_clarity(v[i0:], *args)
+    if load is not None and np.std(load[i0:]) > 0.0:
+        try:
+            p_load, c_load = _period_clarity(load[i0:], *args)
+        except LearningError:  # no periodic load: the velocity's period
+            return period
+        if c_load > clarity:
+            return p_load
+    return period
+
+
+def _period_clarity(y, dt, min_period, max_period, harmonic_ratio) -> tuple[float, float]:
     # a first estimate with a least-squares line removed (or, when that finds no period, e.g.
     # a long stop inside the walk, the moving average over the longest period), then again with
     # the one-period moving average removed (a drift or a stop does not dominate the NSDF)
     ts = np.arange(y.size) * dt
     try:
         y = y - np.polyval(np.polyfit(ts, y, 1), ts)
-        p0 = period_nsdf(y, dt, min_period, max_period, harmonic_ratio)
+        p0 = period_clarity(y, dt, min_period, max_period, harmonic_ratio)
     except LearningError:
         y = y - moving_average(y, max(1, int(round(max_period / dt))))
-        p0 = period_nsdf(y, dt, min_period, max_period, harmonic_ratio)
-    y1 = y - moving_average(y, max(1, int(round(p0 / dt))))
+        p0 = period_clarity(y, dt, min_period, max_period, harmonic_ratio)
+    y1 = y - moving_average(y, max(1, int(round(p0[0] / dt))))
     try:
-        return period_nsdf(y1, dt, min_period, max_period, harmonic_ratio)
+        return period_clarity(y1, dt, min_period, max_period, harmonic_ratio)
     except LearningError:
         return p0
 
 
 def segment_gaits(
-    t, x, x_dot=None, params: SegmentParams | None = None, boundaries=None
+    t, x, x_dot=None, params: SegmentParams | None = None, boundaries=None, load=None
 ) -> GaitSegmentation:
     """Cut one walker recording into gaits.
 
@@ -195,9 +209,18 @@ def segment_gaits(
     params : SegmentParams
     boundaries : array, shape (k,), optional
         Manual gait boundaries (s); consecutive pairs are taken as gaits, no tolerance check.
+    load : array, shape (n,), optional
+        The person's vertical force on the handle (N, e.g. ``fz``): when its periodicity is
+        clearer than the velocity's, the period comes from it (the boundaries stay on the
+        velocity).
     """
     params = params or SegmentParams()
+    t0 = t
     t, x, v = _uniform(t, x, x_dot)
+    if load is not None:
+        load = finite_array("load", load, (np.asarray(t0).size,))
+        if t.size != load.size or np.any(t != t0):
+            load = np.interp(t, np.asarray(t0, dtype=float), load)
     if boundaries is not None:
         b = finite_array("boundaries", boundaries, (None,))
         if b.size < 2 or not np.all(np.diff(b) > 0) or b[0] < t[0] or b[-1] > t[-1]:
@@ -209,7 +232,7 @@ def segment_gaits(
     else:
         i0 = steady_start(v, params.steady_level)
         p = params
-        period = _period(t, v, i0, p.min_period, p.max_period, p.harmonic_ratio)
+        period = _period(t, v, i0, p.min_period, p.max_period, p.harmonic_ratio, load)
         bounds = find_boundaries(
             t,
             v,
@@ -264,9 +287,9 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
     pieces = []  # (t, x, bounds) per recording
     why = []  # recordings without a gait, and why
     for i, (rec, b) in enumerate(zip(recs, boundaries, strict=True)):
-        t, x, v = _columns(rec, i)
+        t, x, v, load = _columns(rec, i)
         try:
-            seg = segment_gaits(t, x, v, params.segment, b)
+            seg = segment_gaits(t, x, v, params.segment, b, load)
         except LearningError as exc:  # one walk without a gait: learn from the others
             why.append(f"recording {i}: {exc}")
             continue
@@ -349,10 +372,12 @@ def _columns(rec, i: int):
     if pos is None:
         raise RecordingError(f"recording {i} has none of the position columns {POSITION_KEYS}")
     vel = next((k for k in VELOCITY_KEYS if k in rec), None)
+    load = np.asarray(rec["fz"], dtype=float) if "fz" in rec else None
     return (
         np.asarray(rec["t"], dtype=float),
         np.asarray(rec[pos], dtype=float),
         None if vel is None else np.asarray(rec[vel], dtype=float),
+        load if load is not None and np.all(np.isfinite(load)) else None,
     )
 
 

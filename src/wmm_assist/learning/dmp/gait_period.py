@@ -59,15 +59,17 @@ def nsdf(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def period_nsdf(
+def period_clarity(
     x: np.ndarray,
     dt: float,
     min_period: float,
     max_period: float,
     harmonic_ratio: float = 0.5,
     max_fraction: float = 0.5,
-) -> float:
-    """Period (s) of a detrended signal ``x`` (shape (n,), uniform step ``dt`` s) from its NSDF.
+) -> tuple[float, float]:
+    """Period (s) of a detrended signal ``x`` (shape (n,), uniform step ``dt`` s) from its NSDF,
+    and its clarity: the NSDF at the chosen key maximum (in [-1, 1]; 1 for a signal that repeats
+    exactly at that lag), McLeod & Wyvill's measure of how periodic the signal is.
 
     Lags are searched in ``[min_period, min(max_period, max_fraction * duration)]``; the
     smallest-lag key maximum within ``harmonic_ratio`` of the highest is taken (module doc).
@@ -75,7 +77,7 @@ def period_nsdf(
     n = x.size
     duration = n * dt
     if not np.std(x) > 0.0:
-        raise LearningError("the velocity is constant: no gait to detect")
+        raise LearningError("the signal is constant: no gait to detect")
     hi_t = min(max_period, max_fraction * duration)
     lo = max(1, int(math.floor(min_period / dt)))
     hi = min(n - 2, int(math.ceil(hi_t / dt)))
@@ -90,7 +92,7 @@ def period_nsdf(
         raise LearningError(f"no periodic gait found with a period in [{min_period}, {hi_t:.2f}] s")
     best = max(d[k] for k in keys)
     k = next(k for k in keys if d[k] >= harmonic_ratio * best)
-    return float((k + _parabola(d[k - 1], d[k], d[k + 1])) * dt)
+    return float((k + _parabola(d[k - 1], d[k], d[k + 1])) * dt), float(d[k])
 
 
 def _key_maxima(d: np.ndarray, lo: int, hi: int) -> list[int]:

@@ -10,7 +10,7 @@ from .demos import Demonstration, as_demonstrations, bounding_box_diagonal
 from .fit import DSParams, fit
 from .lpv import fit_system_matrices, project_contracting
 from .lyapunov import fit_lyapunov_matrix, lyapunov_cosines
-from .model import LpvDs, minimal_rotation
+from .model import LpvDs, minimal_rotation, with_min_speed
 
 __all__ = [
     "DSParams",
@@ -24,4 +24,5 @@ __all__ = [
     "lyapunov_cosines",
     "minimal_rotation",
     "project_contracting",
+    "with_min_speed",
 ]

@@ -267,3 +267,18 @@ def minimal_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         + s * (np.outer(w, a) - np.outer(a, w))
         + (c - 1.0) * (np.outer(a, a) + np.outer(w, w))
     )
+
+
+def with_min_speed(v: np.ndarray, min_speed: float) -> np.ndarray:
+    """``v`` (D,) scaled up to the speed ``min_speed`` (units/s) if it is slower and not zero.
+
+    A positive scaling ``s(x) f(x)`` of a field with ``dV/dt = grad V . f < 0`` keeps
+    ``grad V . s f < 0``: the motion still converges to the same attractor, but is never slower
+    than ``min_speed`` on the way, so it enters any ball of radius ``d`` around the goal in
+    finite time instead of approaching it exponentially (the learned rate ``r`` alone needs
+    ``ln(d0 / d) / r``). Used until the target is reached, not at it (``f(goal) = 0`` stays 0).
+    """
+    speed = math.sqrt(float(v @ v))
+    if 0.0 < speed < min_speed:
+        return v * (min_speed / speed)
+    return v

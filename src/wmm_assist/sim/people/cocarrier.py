@@ -11,6 +11,13 @@ where the robot leads the carry and the user lifts and lowers their end::
 
     f = sat_{f_max}( s(t) share m g e_z + k (x_ref - x) + c (v_ref - v) )   (plan axes)
 
+Waiting for the carry (``wait_speed``): a co-carrier who follows the object horizontally does
+not start their planned lower while it still moves horizontally faster than ``wait_speed``
+(m/s, default 0.005): their plan's clock stops at the lower's start until the carry has come to
+rest, as a partner who sees the object still travelling would wait (``wait_speed = inf``: the
+plan's own timing, whatever the robot does). On the plan axes alone (the demonstrations) the
+plan runs on its own clock.
+
 Grip loss (the co-carrier lets go): from the first step at which ``t >= release_time`` or
 their grip has travelled ``release_travel`` m horizontally from where it started, the hand
 force is zero for the rest of the run (their share of the weight falls onto the robot's
@@ -26,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...core.constants import GRAVITY
 from ...core.errors import ParameterError
 from ...core.validation import nonnegative, positive
 from .comanip_plan import ComanipTaskParams, TaskPlan
@@ -68,6 +76,8 @@ class CoCarrierParams:
     release_travel : float
         m; they let go once their grip is this far (horizontally) from its start (``inf``:
         never). The first of the two triggers.
+    wait_speed : float
+        m/s (> 0, ``inf``: never wait); see the module docstring.
     """
 
     stiffness: float = 300.0
@@ -75,7 +85,7 @@ class CoCarrierParams:
     force_max: float = 100.0
     object_mass: float = 1.0
     weight_share: float = 0.5
-    gravity: float = 9.81
+    gravity: float = GRAVITY
     support: str = "task"
     support_ramp: float = 0.3
     delay: float = 0.1
@@ -86,6 +96,7 @@ class CoCarrierParams:
     task: ComanipTaskParams = field(default_factory=ComanipTaskParams)
     release_time: float = math.inf
     release_travel: float = math.inf
+    wait_speed: float = 0.005
 
     def __post_init__(self):
         check_hand_params(self)
@@ -95,6 +106,8 @@ class CoCarrierParams:
         if not (isinstance(fa, tuple) and len(fa) == 3 and all(isinstance(b, bool) for b in fa)):
             raise ParameterError("follow_axes", fa, "a tuple of 3 bools (x, y, z)")
         positive("follow_lag", self.follow_lag)
+        if not (isinstance(self.wait_speed, int | float) and self.wait_speed > 0):
+            raise ParameterError("wait_speed", self.wait_speed, "a number > 0 (m/s; inf: never)")
         nonnegative("follow_stiffness", self.follow_stiffness)
         plausible("delay", self.delay, "reaction_delay")
         plausible("follow_lag", self.follow_lag, "time_constant")
@@ -134,17 +147,35 @@ class CoCarrier(TaskHand):
         super().reset(seed, start)
         self._trail: np.ndarray | None = None
         self.released_at = math.nan  # time the co-carrier let go (s), NaN while holding
+        self._hold = 0.0  # s the plan's clock has waited for the carry to end
+        self._lowering = False
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The planned world reference at ``t`` (delayed by ``delay``), each (3,)."""
-        return super().reference(t - self.params.delay)
+        return super().reference(self._plan_t(t))
 
     def phase(self, t: float) -> str:
         """The co-carrier's own phase at ``t`` (delayed plan)."""
-        return self.plan_.phase(t - self.params.delay)
+        return self.plan_.phase(self._plan_t(t))
 
     def support_force(self, t: float) -> float:
-        return super().support_force(t - self.params.delay)
+        return super().support_force(self._plan_t(t))
+
+    def _plan_t(self, t: float) -> float:
+        """The co-carrier's plan time at ``t``: delayed, and stopped while waiting."""
+        return t - self.params.delay - self._hold
+
+    def _wait(self, t: float, dt: float, v: np.ndarray) -> None:
+        """Stop the plan's clock at the lower's start while the object moves horizontally."""
+        if self._lowering or not (self._follow[0] and self._follow[1]):
+            return
+        if self.plan_.phase(self._plan_t(t)) != "lower":
+            return
+        if math.hypot(v[0], v[1]) > self.params.wait_speed:  # pin the clock at the start
+            t0 = self.plan_.step_bounds("lower")[0]
+            self._hold = max(self._hold, t - self.params.delay - t0)
+        else:
+            self._lowering = True
 
     def step(self, t: float, dt: float, robot_state) -> PersonOutput:
         """Force on the object's far end for ``[t, t + dt)``.
@@ -171,6 +202,7 @@ class CoCarrier(TaskHand):
             self.start_ = x.copy()
         if self._trail is None:
             self._trail = x.copy()
+        self._wait(t, dt, v)
         p_ref, v_ref, _ = self.reference(t)
         if p.releases:
             released = self._released(t, x)

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...core.constants import GRAVITY
 from ...core.errors import ParameterError
 from ...core.validation import finite_array, in_range
 from .comanip_plan import PHASES, ComanipTaskParams, TaskPlan
@@ -64,7 +65,7 @@ class DemonstratorParams:
     force_max: float = 150.0
     object_mass: float = 1.0
     weight_share: float = 0.5
-    gravity: float = 9.81
+    gravity: float = GRAVITY
     support: str = "task"
     support_ramp: float = 0.3
     assumed_inertia: tuple[float, float, float] = (100.0, 100.0, 200.0)

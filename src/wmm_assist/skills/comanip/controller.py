@@ -1,7 +1,5 @@
 """Heavy-object co-manipulation by learning from demonstration (paper Secs 6 and 7.3).
 
-Three parts, one task:
-
 - :class:`ComanipController` -- the whole-body task-space controller (100 Hz). Position
   compliance by the eq-3 admittance, orientation held by :class:`OrientationHold`, and
   ``v = J^+ x_dot + (I - J^+ J) v_N`` (eq 6, ``r = 6``; ``W = I_11`` with the wheels counted by
@@ -9,18 +7,16 @@ Three parts, one task:
   when ``null_space=True`` plus a posture term. Demonstration mode (``skill=None``): 3-D
   admittance driven by the measured force minus the static load (the load a support surface
   takes, see :class:`ControlParams`). Reproduction mode (``skill`` a :class:`ComanipModel`): each
-  step (lift, carry, lower) follows its learned convergent dynamical system (``skill.ds(step)``,
-  an LPV-DS with a quadratic Lyapunov function, retargeted to the reproduction target) at the
-  measured displacement from the step's start, rate limited to ``accel_max``; lift and lower add
-  the eq-3 admittance velocity of the payload-compensated measured force in z (compliance) and
-  log the eq-25 demonstrator-force estimate ``f_est(z)``. A step switches when the distance to its
-  target is within ``reach_tolerance`` of the step's length; timeout, table contact and
-  abandonment are logged fallbacks (``reached_[<step>_end]``). If the co-carrier lets go
-  (fault ``grip_loss``), :class:`~.grip_loss.GripLossReaction` holds the object, lowers it
-  slowly and stops (modes ``grip_hold``, ``grip_lower``, ``grip_rest``).
+  step (lift, carry, lower) follows its learned LPV-DS (``skill.ds(step)``, retargeted) at the
+  displacement from the step's start, at least at ``min_speed``, rate limited to ``accel_max``;
+  lift and lower add the eq-3 admittance velocity of the payload-compensated force in z and log
+  the eq-25 estimate ``f_est(z)``. A step switches when the distance to its target is within
+  ``reach_tolerance`` of its length; timeout, table contact and abandonment are logged
+  fallbacks. If the co-carrier lets go (fault ``grip_loss``),
+  :class:`~.grip_loss.GripLossReaction` holds the object, lowers it slowly and stops.
 
-Frames: world, z up. Positions in the models are displacements from the step's start point (m).
-Forces: the force applied to the robot, N.
+Frames: world, z up; positions in the models are displacements from the step's start (m);
+forces are those applied to the robot (N).
 """
 
 from __future__ import annotations
@@ -31,14 +27,16 @@ import numpy as np
 
 from ...control.admittance import Admittance, AdmittanceParams
 from ...control.orientation import OrientationHold
+from ...core.constants import GRAVITY
 from ...core.errors import ParameterError
 from ...core.types import Command, RobotState
 from ...core.validation import positive
+from ...learning.ds.model import with_min_speed
 from ...robot.model import N_V, WmmModel
 from ...robot.pinv import WeightedPinv, rim_speed_weights
 from ...robot.spec import ARM_VELOCITY_LIMITS
 from ...safety.comanip import RateLimiter
-from .grip_loss import GRAVITY, GRIP_MODES, WATCHED, GripLossReaction, GripLossReactionParams
+from .grip_loss import GRIP_MODES, WATCHED, GripLossReaction, GripLossReactionParams
 from .inputs import ComanipInputs
 from .model import ComanipModel
 from .params import ControlParams, ReproductionParams
@@ -332,8 +330,10 @@ class ComanipController:
             v_ds = self._motion[mode].velocity(pos)
         except ParameterError:  # non-finite state: hold (the checks stop the robot next tick)
             v_ds = np.zeros_like(pos)
-        v_nom = self._rate_limit(v_ds, dt)
         remaining = _norm(goal - pos) / _norm(goal)
+        if remaining > rp.reach_tolerance:  # finite-time arrival (ReproductionParams.min_speed)
+            v_ds = with_min_speed(v_ds, rp.min_speed)
+        v_nom = self._rate_limit(v_ds, dt)
         if mode in ("lift", "lower"):
             # eq 25: the demonstrator force the robot now supplies (logged; the force MAE)
             f_est = self.skill.f_est(mode, d[2])

@@ -34,7 +34,6 @@ from ...safety.base import MonitorFault, Observation, parse_vector
 from ...safety.comanip import LoadGripLoss, LoadGripLossParams
 
 GRIP_MODES = ("grip_hold", "grip_lower", "grip_rest")
-GRAVITY = 9.81  # m/s^2
 WATCHED = ("lift", "carry", "lower")  # the steps in which the object is carried together
 
 

@@ -150,6 +150,11 @@ class ReproductionParams:
     compliance : float
         [0, 1]; gain of the eq-3 admittance velocity, driven by the measured force minus the
         payload's static load, added to the lift/lower motion in z (0: stiff, the motion alone).
+    min_speed : float
+        m/s (>= 0); until the target is reached, the step's DS velocity is scaled up to at least
+        this speed (0: the DS as learned). A positive scaling keeps the DS's Lyapunov function
+        decreasing, so the motion still converges, and reaches the tolerance in finite time
+        instead of creeping towards it (docs/equations.md, "Finite-time arrival").
     """
 
     targets: tuple[float, float, float, float] | None = None
@@ -159,6 +164,7 @@ class ReproductionParams:
     wait_max: float = 15.0
     accel_max: float = 0.3
     compliance: float = 1.0
+    min_speed: float = 0.03
 
     def __post_init__(self):
         if self.targets is not None:
@@ -174,3 +180,4 @@ class ReproductionParams:
         positive("wait_max", self.wait_max)
         positive("accel_max", self.accel_max)
         in_range("compliance", self.compliance, 0.0, 1.0)
+        in_range("min_speed", self.min_speed, 0.0, 0.2)

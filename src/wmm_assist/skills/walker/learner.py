@@ -119,7 +119,7 @@ def _running_part(rec) -> tuple[float, dict[str, np.ndarray]] | None:
         return None
     k = int(hit[0])
     keep = {"t": t[:k]}
-    for key in (*POSITION_KEYS, *VELOCITY_KEYS):
+    for key in (*POSITION_KEYS, *VELOCITY_KEYS, "fz"):
         if key in rec:
             keep[key] = np.asarray(rec[key], dtype=float)[:k]
     return float(t[k]), keep
