@@ -228,6 +228,18 @@ def test_summary_and_report_files(tmp_path):
     assert (tmp_path / "figures" / "overshoot_rel.png").stat().st_size > 1000
 
 
+def test_an_infinite_value_reaches_the_summary_and_the_report(tmp_path):
+    run_study("synthetic", 6, 0, tmp_path, workers=0, progress=False, config={"inf_people": [4]})
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["final_error"]["n_inf"] == 1 and summary["final_error"]["max"] is None
+    assert summary["final_error"]["n"] == 6 and summary["overshoot_rel"]["n_inf"] == 0
+    md = (tmp_path / "report.md").read_text()
+    assert any(line.replace(" ", "").startswith("|metric|n|n_inf|") for line in md.splitlines())
+    row = next(line for line in md.splitlines() if line.startswith("| final_error |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1:3] == ["6", "1"] and cells[-1] == "inf"  # n, n_inf, ..., max
+
+
 def test_command_line_exit_codes(tmp_path, capsys):
     from wmm_assist.study.cli import main
 

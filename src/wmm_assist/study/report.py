@@ -28,7 +28,7 @@ from .spec import Goal, Study
 from .summary import metric_names
 from .worker import run_person
 
-_STAT_ROWS = ("n", "median", "p10", "p90", "p99", "min", "max")
+_STAT_ROWS = ("n", "n_inf", "median", "p10", "p90", "p99", "min", "max")
 
 
 def write_report(
@@ -116,15 +116,21 @@ def _distribution(metric: str, results, study: Study, summary: dict[str, Any]):
     from matplotlib.figure import Figure
 
     x = np.array([r[metric] for r in results if r["status"] == "ok"], dtype=float)
+    n_inf = int(np.count_nonzero(np.isinf(x)))
     x = x[np.isfinite(x)]
     fig = Figure(figsize=(5.6, 2.8))
     ax = fig.add_subplot()
     unit = study.units.get(metric, "")
-    if x.size:
-        ax.hist(
-            x, bins=min(40, max(5, int(np.sqrt(x.size)) + 1)), color="#7a9cc6", edgecolor="white"
-        )
     stats = summary.get(metric, {})
+    if x.size:
+        # bins over the range drawn (the data and the goal lines), so that data far narrower
+        # than the goals' span still shows as a bar instead of a hairline
+        ends = [float(x.min()), float(x.max())]
+        ends += [g.value for g in study.goals if g.metric == metric and math.isfinite(g.value)]
+        lo, hi = min(ends), max(ends)
+        n_bins = min(40, max(5, int(np.sqrt(x.size)) + 1))
+        bins = np.linspace(lo, hi, n_bins + 1) if hi > lo else n_bins
+        ax.hist(x, bins=bins, color="#7a9cc6", edgecolor="white")
     for key, style in (("median", "-"), ("p10", ":"), ("p90", ":")):
         v = stats.get(key)
         if v is not None and math.isfinite(v):
@@ -134,7 +140,8 @@ def _distribution(metric: str, results, study: Study, summary: dict[str, Any]):
         ax.axvline(g.value, color=color, lw=2.0, ls="--", label=f"goal {g.label()}")
     ax.set_xlabel(f"{metric} ({unit})" if unit else metric)
     ax.set_ylabel("people")
-    ax.set_title(f"{metric}: {stats.get('n', 0)} people", fontsize=10)
+    drawn = f" ({n_inf} infinite, not drawn)" if n_inf else ""
+    ax.set_title(f"{metric}: {stats.get('n', 0)} people{drawn}", fontsize=10)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="best")
     fig.tight_layout()

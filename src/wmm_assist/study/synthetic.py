@@ -10,7 +10,8 @@ overshoot predicted for an underdamped second-order system, ``exp(-pi z / sqrt(1
 Config keys (all optional): ``t_end`` (s, default 1.5), ``fail_people`` (person indices whose
 ``analytic`` scenario raises, to test failure handling), ``sleep_s`` (a pause per person, to
 test interruption), ``die_people`` (person indices whose process exits hard, once per
-``die_marker`` directory).
+``die_marker`` directory), ``inf_people`` (person indices whose ``final_error`` is infinite, as a
+step that never ends, to test how statistics and reports carry infinities).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from .seeds import prior_rng
 from .spec import Goal, PersonContext, Study
 
 SCENARIOS = ("step", "analytic")
-_KEYS = {"t_end", "fail_people", "sleep_s", "die_people", "die_marker"}
+_KEYS = {"t_end", "fail_people", "sleep_s", "die_people", "die_marker", "inf_people"}
 
 
 def build(config: dict[str, Any]) -> Study:
@@ -40,6 +41,7 @@ def build(config: dict[str, Any]) -> Study:
         raise ParameterError("t_end", t_end, "0.05 to 60 s")
     fail = {int(p) for p in config.get("fail_people", ())}
     die = {int(p) for p in config.get("die_people", ())}
+    infinite = {int(p) for p in config.get("inf_people", ())}
     sleep_s = float(config.get("sleep_s", 0.0))
     marker = config.get("die_marker")
 
@@ -62,7 +64,10 @@ def build(config: dict[str, Any]) -> Study:
             Recording({"t": t, "x": x}, {"source": "synthetic study"}).save(
                 ctx.record_dir / "step.parquet", overwrite=True
             )
-        yield {"scenario": "step", **step_metrics(t, x)}
+        row = step_metrics(t, x)
+        if ctx.person in infinite:
+            row["final_error"] = math.inf
+        yield {"scenario": "step", **row}
         if ctx.person in fail:
             raise RuntimeError(f"synthetic failure of person {ctx.person}")
         z, wn = _zeta_wn(params)
