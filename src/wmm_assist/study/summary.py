@@ -34,9 +34,8 @@ def metric_stats(values: Sequence[float] | np.ndarray) -> dict[str, float | int]
             out[key] = math.nan
     else:
         out["median"] = _quantile(used, 50.0)
-        with np.errstate(invalid="ignore"):
-            mean = float(np.mean(used))
-        out["mean"] = mean if not math.isnan(mean) else math.nan  # +inf and -inf: undefined
+        with np.errstate(invalid="ignore"):  # +inf and -inf together: NaN, undefined
+            out["mean"] = float(np.mean(used))
         for key, q in PERCENTILES.items():
             out[key] = _quantile(used, q)
         out["min"] = float(used[0])
