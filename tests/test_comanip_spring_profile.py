@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from test_tasks_comanip import plan_recording
 from wmm_assist.core.errors import LearningError, ParameterError
 from wmm_assist.skills.comanip import LearnParams, learn_from_recordings
 from wmm_assist.skills.comanip.learner import step_force_profile
@@ -76,27 +77,10 @@ def test_learn_params_validate_the_spring_data():
         LearnParams(spring_grid=5)
 
 
-def _demos(n=3, dt=0.01):
-    """Recordings whose tool follows a sampled plan; the force of an anticipating
-    demonstrator (share m g + Upsilon v + Lambda a), as the F/T sensor reads it."""
-    from wmm_assist.io.recording import Recording
-    from wmm_assist.sim.people.comanip_plan import ComanipTaskParams, TaskPlan
-
-    out = []
-    for seed in range(n):
-        rng = np.random.default_rng(seed)
-        plan = TaskPlan.sample(ComanipTaskParams(), rng)
-        t = np.arange(0.0, plan.duration + 1.0, dt)
-        ref = [plan.reference(tt) for tt in t]
-        p = np.array([r[0] for r in ref]) + np.array([0.95, 0.0, 0.70])
-        v = np.array([r[1] for r in ref]) + 0.002 * rng.standard_normal((t.size, 3))
-        a = np.array([r[2] for r in ref])
-        f = np.array([100.0, 100.0, 200.0]) * a + np.array([200.0, 200.0, 400.0]) * v
-        cols = {"t": t}
-        for i, ax in enumerate("xyz"):
-            cols[f"tool_{ax}"], cols[f"tool_v{ax}"], cols[f"f{ax}"] = p[:, i], v[:, i], f[:, i]
-        out.append(Recording(cols))
-    return out
+def _demos(n=3):
+    """Recordings whose tool follows a sampled plan, with the force of an anticipating
+    demonstrator (Upsilon v + Lambda a) as the F/T sensor reads it (tests/test_tasks_comanip.py)."""
+    return [plan_recording(seed, weight=False)[0] for seed in range(n)]
 
 
 def test_springs_fit_the_mean_force_by_displacement():

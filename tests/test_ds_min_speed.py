@@ -11,36 +11,20 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wmm_assist.learning.ds import DSParams, fit, with_min_speed
+from test_ds_paths import fitted
+from wmm_assist.learning.ds import with_min_speed
 
-
-def _demos(n=4, seed=0):
-    """Planar min-jerk carries from around (0, 0) to (0.9, -1.35) m, 6 s each."""
-    rng = np.random.default_rng(seed)
-    t = np.linspace(0.0, 6.0, 301)
-    s = t / 6.0
-    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
-    goal = np.array([0.9, -1.35])
-    out = []
-    for _ in range(n):
-        start = rng.normal(0.0, 0.02, 2)
-        bend = rng.normal(0.0, 0.05)
-        x = start + np.outer(mj, goal - start)
-        x[:, 0] += bend * np.sin(np.pi * mj)
-        out.append((x, t))
-    return out
-
-
-DS = fit(_demos(), DSParams())
+DS, _, SIZE = fitted("s_curve_2d")  # the DS test suite's learned planar path
 
 
 @settings(max_examples=200, deadline=None)
 @given(
-    x=st.tuples(st.floats(-0.5, 1.5), st.floats(-2.0, 0.5)),
+    offset=st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)),
     floor=st.floats(0.001, 0.2),
 )
-def test_scaled_field_keeps_the_lyapunov_decrease(x, floor):
-    x = np.array(x)
+def test_scaled_field_keeps_the_lyapunov_decrease(offset, floor):
+    x = DS.goal + SIZE * np.array(offset)
+    floor *= SIZE
     e = x - DS.goal
     if np.linalg.norm(e) < 1e-6:
         return
@@ -49,7 +33,7 @@ def test_scaled_field_keeps_the_lyapunov_decrease(x, floor):
     grad = 2.0 * DS.P @ e
     assert grad @ f < 0.0
     assert grad @ g < 0.0  # still converges
-    assert np.linalg.norm(g) >= min(floor, np.linalg.norm(f)) * (1 - 1e-12) or not f.any()
+    assert np.linalg.norm(g) >= floor * (1 - 1e-12)  # never slower than the floor
     assert np.linalg.norm(g) >= np.linalg.norm(f) * (1 - 1e-12)
     np.testing.assert_allclose(g / np.linalg.norm(g), f / np.linalg.norm(f), atol=1e-12)
 
@@ -77,7 +61,7 @@ def test_linear_field_arrives_when_the_closed_form_says(rate, floor):
     assert t < math.log(d0 / d) / rate  # sooner than the learned rate alone
 
 
-def test_learned_carry_reaches_the_tolerance_sooner_with_the_floor():
+def test_learned_path_reaches_the_tolerance_sooner_with_the_floor():
     """Rolled out from the demonstrations' start: all reach 1 % of the carry's length, a floor
     never later, and one above the learned field's final speeds sooner."""
 
@@ -91,5 +75,5 @@ def test_learned_carry_reaches_the_tolerance_sooner_with_the_floor():
 
     plain = arrival(0.0)
     assert plain < 120.0
-    assert arrival(0.03) <= plain
-    assert arrival(0.15) < plain
+    assert arrival(0.03 * SIZE) <= plain
+    assert arrival(0.1 * SIZE) < plain

@@ -25,9 +25,12 @@ from wmm_assist.skills.comanip import (
 DT = 0.01
 
 
-def plan_recording(seed: int, noise: float = 0.002, lag: float = 0.0) -> tuple[Recording, TaskPlan]:
+def plan_recording(
+    seed: int, noise: float = 0.002, lag: float = 0.0, weight: bool = True
+) -> tuple[Recording, TaskPlan]:
     """A recording whose tool follows a sampled plan (plus velocity noise), with the
-    demonstrator force of an anticipating demonstrator: share * m g + Upsilon v + Lambda a."""
+    demonstrator force of an anticipating demonstrator: share * m g + Upsilon v + Lambda a
+    (``weight=False``: Upsilon v + Lambda a alone, and the sensor reads it as it is)."""
     rng = np.random.default_rng(seed)
     plan = TaskPlan.sample(ComanipTaskParams(), rng)
     t = np.arange(0.0, plan.duration + 1.0, DT)
@@ -36,13 +39,14 @@ def plan_recording(seed: int, noise: float = 0.002, lag: float = 0.0) -> tuple[R
     v = np.array([r[1] for r in ref]) + noise * rng.standard_normal((t.size, 3))
     a = np.array([r[2] for r in ref])
     f = np.array([100.0, 100.0, 200.0]) * a + np.array([200.0, 200.0, 400.0]) * v
-    f[:, 2] += 0.5 * 1.0 * 9.81
+    g = 9.81 if weight else 0.0
+    f[:, 2] += 0.5 * 1.0 * g
     cols = {"t": t}
     for i, ax in enumerate("xyz"):
         cols[f"tool_{ax}"] = p[:, i]
         cols[f"tool_v{ax}"] = v[:, i]
         cols[f"demonstrator_f{ax}"] = f[:, i]
-        cols[f"f{ax}"] = f[:, i] - (9.81 if ax == "z" else 0.0)
+        cols[f"f{ax}"] = f[:, i] - (g if ax == "z" else 0.0)
     return Recording(cols), plan
 
 

@@ -51,7 +51,7 @@ def _quantile(sorted_values: np.ndarray, q: float) -> float:
     pos = q / 100.0 * (sorted_values.size - 1)
     lo, hi = sorted_values[math.floor(pos)], sorted_values[math.ceil(pos)]
     if math.isinf(lo) or math.isinf(hi):
-        return float(hi if math.isinf(hi) and (hi > 0 or not math.isinf(lo)) else lo)
+        return float(lo if math.isinf(lo) else hi)
     return float(np.percentile(sorted_values, q))
 
 

@@ -215,12 +215,7 @@ def segment_gaits(
         velocity).
     """
     params = params or SegmentParams()
-    t0 = t
-    t, x, v = _uniform(t, x, x_dot)
-    if load is not None:
-        load = finite_array("load", load, (np.asarray(t0).size,))
-        if t.size != load.size or np.any(t != t0):
-            load = np.interp(t, np.asarray(t0, dtype=float), load)
+    t, x, v, load = _uniform(t, x, x_dot, load)
     if boundaries is not None:
         b = finite_array("boundaries", boundaries, (None,))
         if b.size < 2 or not np.all(np.diff(b) > 0) or b[0] < t[0] or b[-1] > t[-1]:
@@ -347,18 +342,22 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
     )
 
 
-def _uniform(t, x, x_dot):
+def _uniform(t, x, x_dot, load=None):
     t = finite_array("t", t, (None,))
     x = finite_array("x", x, (t.size,))
     if t.size < 8 or not np.all(np.diff(t) > 0):
         raise RecordingError("a walker recording needs >= 8 samples with strictly increasing t")
     v = np.gradient(x, t) if x_dot is None else finite_array("x_dot", x_dot, (t.size,))
+    if load is not None:
+        load = finite_array("load", load, (t.size,))
     dts = np.diff(t)
     dt = float(np.median(dts))
     if np.ptp(dts) > 1e-6 * dt:
         tu = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
-        x, v, t = np.interp(tu, t, x), np.interp(tu, t, v), tu
-    return t, x, v
+        x, v = np.interp(tu, t, x), np.interp(tu, t, v)
+        load = None if load is None else np.interp(tu, t, load)
+        t = tu
+    return t, x, v, load
 
 
 def _is_recording(obj) -> bool:

@@ -165,7 +165,7 @@ class CoCarrier(TaskHand):
         """The co-carrier's plan time at ``t``: delayed, and stopped while waiting."""
         return t - self.params.delay - self._hold
 
-    def _wait(self, t: float, dt: float, v: np.ndarray) -> None:
+    def _wait(self, t: float, v: np.ndarray) -> None:
         """Stop the plan's clock at the lower's start while the object moves horizontally."""
         if self._lowering or not (self._follow[0] and self._follow[1]):
             return
@@ -202,7 +202,7 @@ class CoCarrier(TaskHand):
             self.start_ = x.copy()
         if self._trail is None:
             self._trail = x.copy()
-        self._wait(t, dt, v)
+        self._wait(t, v)
         p_ref, v_ref, _ = self.reference(t)
         if p.releases:
             released = self._released(t, x)
