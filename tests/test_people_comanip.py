@@ -296,3 +296,39 @@ def test_cocarrier_waits_for_the_carry_before_lowering(moving_until):
     assert co2.step(t_lower + 0.5, dt, moving).log["p_ref"][2] < z_carry - 1e-3
     with pytest.raises(ParameterError, match="wait_speed"):
         CoCarrierParams(wait_speed=0.0)
+
+
+def test_cocarrier_lowers_with_the_object_not_ahead_of_it():
+    """Following in x, y and planning z: while the robot still holds the object up, the
+    co-carrier's plan waits with at least ``keep_fraction`` of their share lifted; without the
+    reaction their hand runs ahead and lets the weight drop onto the robot. Once the object
+    comes down with them, their plan goes on to its end."""
+    plan = TaskPlan.nominal()
+    t_lower, t_end = plan.step_bounds("lower")
+    p = CoCarrierParams(follow_axes=(True, True, False), support="always", delay=0.0)
+    share = p.weight_share * p.object_mass * p.gravity
+    dt, x0 = 0.01, np.array([1.0, 0.0, 0.75])
+
+    def lifts(params, follow_from):
+        co = CoCarrier(params, plan=plan)
+        co.reset(0, start=x0.copy())
+        x, out = x0.copy(), []
+        for i in range(int((t_end + 6.0) / dt)):
+            t = i * dt
+            v = np.zeros(3)
+            if t < t_lower or t >= follow_from:  # the end follows the hand's reference
+                v[2] = float(np.clip((co.reference(t)[0][2] - x[2]) / 0.1, -0.1, 0.1))
+            # (from the lower's start until follow_from the robot holds the object up)
+            out.append((t, co.step(t, dt, (x, v)).force[2], co.reference(t)[0][2]))
+            x = x + v * dt
+        return out
+
+    held = lifts(p, math.inf)  # the robot never lowers
+    lowering = [f for t, f, _ in held if t_lower <= t]
+    assert min(lowering) >= p.keep_fraction * share - 0.5
+    ahead = lifts(replace(p, keep_fraction=0.0), math.inf)
+    assert min(f for t, f, _ in ahead if t >= t_lower) < 0.1 * share
+    moving = lifts(p, t_lower + 1.0)  # the robot lowers one second late
+    assert moving[-1][2] == pytest.approx(x0[2], abs=1e-3)  # the plan reached its end
+    with pytest.raises(ParameterError, match="keep_fraction"):
+        CoCarrierParams(keep_fraction=1.0)

@@ -51,3 +51,34 @@ def test_follow_walker_does_not_pull_a_user_slower_than_the_learned_gait():
     assert f_min >= -10.0
     assert abs(ratio - 1.0) < 0.1  # the walker walks at the person's speed of today
     assert out["attractor"][0] < f_min  # eq 17 pulls harder (it leads with the learned speed)
+
+
+def test_no_replayed_gait_ripple_against_a_stiff_arm():
+    """A heavy leaner with a stiff arm (tuning seed 1000, person 147: 0.32 m/s with a 0.23 m/s
+    stride swing, k = 659 N/m, 40 N support load). The ripple learned from the VAC-driven
+    demonstrations lags the person's stride; replayed (``ripple_gain=1``) it tows them below
+    -10 N. The default follower (no ripple) does not pull below -10 N and still walks at the
+    person's speed (docs/equations.md, "The gait ripple")."""
+    lab, cfg = WalkerLab(), DmpConfig()
+    person = load_prior().walker.person(1000, 147)
+    demos = [
+        _run(lab, person, lab.controller("learning", vac_params=cfg.learning_vac), 15.0, s)
+        for s in (1, 2, 3)
+    ]
+    model = learn_from_recordings(demos, cfg.gait)
+    out = {}
+    for gain in (0.0, 1.0):
+        opts = replace(cfg.options, follower=replace(cfg.options.follower, ripple_gain=gain))
+        ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
+                              dmp_options=opts)  # fmt: skip
+        rec = _run(lab, person, ctrl, 25.0, 7)
+        t, f = np.asarray(rec["t"]), np.asarray(rec["ctrl_fx_base"])
+        keep = (t >= 2.0) & np.isfinite(f)
+        speed = (rec["base_x"][-1] - rec["base_x"][t >= 10.0][0]) / (t[-1] - 10.0)
+        out[gain] = (float(f[keep].min()), float(speed / person.mean_speed))
+    assert cfg.options.follower.ripple_gain == 0.0
+    # the speed estimate is bounded by what the walker may command (no wind-up at the limit)
+    assert ctrl.follower.params.v_max == ctrl.limits.v_forward < cfg.options.follower.v_max
+    assert out[0.0][0] >= -10.0
+    assert abs(out[0.0][1] - 1.0) < 0.15
+    assert out[1.0][0] < -10.0  # the replayed ripple pulls

@@ -136,6 +136,14 @@ class ForceCapability:
         self._Y = np.empty((7, 3, 2))  # scratch of gradient()
         self._lo = np.minimum(np.arange(7)[:, None], np.arange(7)[None, :])
         self._hi = np.maximum(np.arange(7)[:, None], np.arange(7)[None, :])
+        # gradient()'s per-tick indexing: the arm joints as a slice when they are consecutive
+        # (a view, not a copy), [lo, hi] as flat indices for take(), D @ mass while unchanged
+        j0 = int(self._jnt[0])
+        consecutive = np.array_equal(self._jnt, np.arange(j0, j0 + 7))
+        self._jnt_rows = slice(j0, j0 + 7) if consecutive else self._jnt
+        self._lo_hi = self._lo * 7 + self._hi
+        self._mass_key: bytes | None = None
+        self._D_mass = np.zeros(7)
 
     # -- cost --------------------------------------------------------------------------------
     def _terms_from(self, Jm: np.ndarray, tau_g: np.ndarray) -> CapabilityTerms:
@@ -194,23 +202,26 @@ class ForceCapability:
         md = self.model
         md._load(q)
         m, d = md.mj_model, md.mj_data
-        jnt = self._jnt
+        jnt = self._jnt_rows
         a = d.xaxis[jnt]  # (7, 3) world axes
         o = d.xanchor[jnt]  # (7, 3) world anchors
         K = (a[:, _SKEW_IDX] * _SKEW_SIGN).reshape(7, 3, 3)  # K[k] @ b = a_k x b
         mass = m.body_mass
+        key = mass.tobytes()
+        if key != self._mass_key:
+            self._D_mass, self._mass_key = self._D @ mass, key
         Y = self._Y  # [:, :, 0] the tool point, [:, :, 1] the mass moments, both about o_k
         np.subtract(d.site_xpos[self._site], o, out=Y[:, :, 0])
-        np.subtract(self._D @ (mass[:, None] * d.xipos), (self._D @ mass)[:, None] * o,
+        np.subtract(self._D @ (mass[:, None] * d.xipos), self._D_mass[:, None] * o,
                     out=Y[:, :, 1])  # fmt: skip
         KY = K @ Y
         Jc = KY[:, :, 0]  # (7, 3): column k of Jm
         G = KY[:, :, 1]  # (7, 3): a_k x (S_k - M_k o_k)
         tau_g = self._g * G[:, 2]
-        lo, hi = self._lo, self._hi
+        lo_hi = self._lo_hi
         # z of a_l x G_h at (min, max): symmetric, [i, j] = d tau_i / d q_j
         Z = np.multiply.outer(a[:, 0], G[:, 1]) - np.multiply.outer(a[:, 1], G[:, 0])
-        dtau = self._g * Z[lo, hi]
+        dtau = self._g * Z.take(lo_hi)  # Z[lo, hi]
         Ju = Jc @ self._u  # u^T J_m, (7,)
         wJu = self._w2 * Ju
         s = float(wJu @ Ju)
@@ -218,7 +229,7 @@ class ForceCapability:
         f, g = _spd3_solve2(A, tau_g @ Jc)
         V = np.array((self._u_list, f, g)).T  # (3, 3), columns u, f, g
         # T[j, i, v] = v . dJ_j[:, i] = v . (a_min x Jc_max) = -(a_min x v) . Jc_max
-        T = (Jc @ (K @ V))[lo, hi]
+        T = (Jc @ (K @ V)).reshape(49, 3).take(lo_hi, axis=0)  # [lo, hi]
         h_g = Jc @ V[:, 2]
         # ds/dq_j = 2 u^T dJ_j W^2 J^T u
         d_sigma1 = (2.0 / (s * s)) * (T[:, :, 0] @ wJu)

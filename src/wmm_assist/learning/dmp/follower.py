@@ -11,9 +11,11 @@ Along the walking direction (x, base frame), per tick with the push ``f`` (N, > 
 light ``f_ref`` the walker leaves them and falls while they push less, faster when they pull
 back (the feed-forward yields; it never goes below 0, so it never drives backwards). ``r`` is the
 cooperative DMP's gait ripple (its ``m_dot - m_dot_ave``, phase-synchronised with the user,
-:mod:`.cooperative`), scaled with the estimated speed. In steady walking the mean push settles
-at ``f_ref`` whatever the user's speed, and after a change of intent the estimate follows with
-the time constant ``1 / (k_i Upsilon_a)``.
+:mod:`.cooperative`), scaled with the estimated speed; off by default (``ripple_gain = 0``): it
+is learned from the walker's speed in the VAC-driven learning walks, which lags the user's own
+stride, and replayed against a stiff arm it pulls (docs/equations.md, "The gait ripple").
+In steady walking the mean push settles at ``f_ref`` whatever the user's speed, and after a
+change of intent the estimate follows with the time constant ``1 / (k_i Upsilon_a)``.
 
 Stability: ``f -> v`` is ``Y_a(s) + k_i / s`` (a damper-mass admittance beside a pure mass
 ``1 / k_i``), positive real; with the delays, the holds and the population's arms and bodies the
@@ -43,7 +45,8 @@ class FollowerParams:
     inertia, damping : Lambda_a (N s^2/m), Upsilon_a (N s/m) of the assist admittance.
     adapt_gain : k_i (m/s per N s). force_ref : f_ref (N, >= 0). yield_factor : >= 1.
     ripple_max : bound on the ripple relative to ``v_hat`` (>= 0). ripple_gain : scale of the
-    DMP's ripple (>= 0; 0 switches it off). v_max : largest ``v_hat`` (m/s).
+    DMP's ripple (>= 0; 0, the default, switches it off; 1 replays it as learned). v_max :
+    largest ``v_hat`` (m/s; the walker controller lowers it to its forward speed limit).
     lateral_inertia, lateral_damping : the sideways admittance (N s^2/m, N s/m);
     yaw_inertia, yaw_damping : the yaw admittance (N m s^2/rad, N m s/rad). In turns the walker
     follows the user's sideways and yaw intent through these (constant admittances, faster than
@@ -59,7 +62,7 @@ class FollowerParams:
     force_ref: float = 2.0
     yield_factor: float = 2.5
     ripple_max: float = 0.5
-    ripple_gain: float = 1.0
+    ripple_gain: float = 0.0
     v_max: float = 1.0
     lateral_inertia: float = 2.0
     lateral_damping: float = 70.0

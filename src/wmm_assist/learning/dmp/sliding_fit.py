@@ -57,13 +57,10 @@ class SlidingHarmonicFit:
         self._buf: deque[tuple[float, float, float, float, float]] = deque()
         self.covered = 0.0  # s of samples in the window
         self._clock = 0.0
-        # weighted sums over the window, time powers relative to the newest sample:
-        # p1[k] = sum w tau^k (k = 0..4); pc, ps, pf[k] = sum w tau^k {cos, sin, f} (k = 0..2)
-        self._p1 = [0.0] * 5
-        self._pc = [0.0] * 3
-        self._ps = [0.0] * 3
-        self._pf = [0.0] * 3
-        self._cc = self._ss = self._cs = self._cf = self._sf = 0.0
+        # weighted sums over the window, time powers relative to the newest sample, in one
+        # tuple: sum w tau^k (k = 0..4); sum w tau^k {cos, sin, f} (k = 0..2 each); and
+        # sum w {cos cos, sin sin, cos sin, cos f, sin f}
+        self._sums = (0.0,) * 19
 
     @property
     def full(self) -> bool:
@@ -71,36 +68,43 @@ class SlidingHarmonicFit:
 
     def add(self, dt: float, f: float, a: float) -> None:
         """One sample: time step ``dt`` (s, > 0), value ``f``, gait angle ``a`` (rad)."""
-        self._rebase(dt)
-        self._clock += dt
-        c, s = math.cos(a), math.sin(a)
-        self._buf.append((dt, self._clock, f, c, s))
-        self.covered += dt
-        self._accumulate(dt, 0.0, f, c, s, 1.0)
         buf = self._buf
-        while len(buf) > 1 and self.covered - buf[0][0] >= self.span - 1e-9:
+        sums = self._sums
+        if dt != 0.0 and buf:
+            sums = _rebased(sums, dt)
+        self._clock = clock = self._clock + dt
+        c, s = math.cos(a), math.sin(a)
+        buf.append((dt, clock, f, c, s))
+        covered = self.covered + dt
+        sums = _accumulated(sums, dt, 0.0, f, c, s, 1.0)
+        span = self.span - 1e-9
+        while len(buf) > 1 and covered - buf[0][0] >= span:
             w, clk, fo, co, so = buf.popleft()
-            self.covered -= w
-            self._accumulate(w, clk - self._clock, fo, co, so, -1.0)
+            covered -= w
+            sums = _accumulated(sums, w, clk - clock, fo, co, so, -1.0)
+        self.covered = covered
+        self._sums = sums
 
     def coef(self) -> np.ndarray | None:
         """``(c0, c1, c2, A, B)`` of the current window (None if it cannot be solved)."""
         # scale tau by the window length so that the 5 x 5 system is well conditioned
         h = max(self._clock - self._buf[0][1], 1e-9) if self._buf else 1.0
-        p1 = [v / h**k for k, v in enumerate(self._p1)]
-        pc = [v / h**k for k, v in enumerate(self._pc)]
-        ps = [v / h**k for k, v in enumerate(self._ps)]
-        pf = [v / h**k for k, v in enumerate(self._pf)]
+        sums = self._sums
+        p1 = [v / h**k for k, v in enumerate(sums[0:5])]
+        pc = [v / h**k for k, v in enumerate(sums[5:8])]
+        ps = [v / h**k for k, v in enumerate(sums[8:11])]
+        pf = [v / h**k for k, v in enumerate(sums[11:14])]
+        cc, ss, cs, cf, sf = sums[14:]
         gram = np.array(
             [
                 [p1[0], p1[1], p1[2], pc[0], ps[0]],
                 [p1[1], p1[2], p1[3], pc[1], ps[1]],
                 [p1[2], p1[3], p1[4], pc[2], ps[2]],
-                [pc[0], pc[1], pc[2], self._cc, self._cs],
-                [ps[0], ps[1], ps[2], self._cs, self._ss],
+                [pc[0], pc[1], pc[2], cc, cs],
+                [ps[0], ps[1], ps[2], cs, ss],
             ]
         )
-        rhs = np.array([pf[0], pf[1], pf[2], self._cf, self._sf])
+        rhs = np.array([pf[0], pf[1], pf[2], cf, sf])
         try:
             x = np.linalg.solve(gram, rhs)
         except np.linalg.LinAlgError:
@@ -118,11 +122,11 @@ class SlidingHarmonicFit:
             return None
         h = max(self._clock - self._buf[0][1], 1e-9)
         h2 = h * h
-        a0, a1, a2, a3, a4 = self._p1
+        a0, a1, a2, a3, a4, c0, c1, c2, s0, s1, s2, f0, f1, f2, cc, ss, cs, cf, sf = self._sums
         a1, a2, a3, a4 = a1 / h, a2 / h2, a3 / (h2 * h), a4 / (h2 * h2)
-        c0, c1, c2 = self._pc[0], self._pc[1] / h, self._pc[2] / h2
-        s0, s1, s2 = self._ps[0], self._ps[1] / h, self._ps[2] / h2
-        f0, f1, f2 = self._pf[0], self._pf[1] / h, self._pf[2] / h2
+        c1, c2 = c1 / h, c2 / h2
+        s1, s2 = s1 / h, s2 / h2
+        f1, f2 = f1 / h, f2 / h2
         # P = [[a0, a1, a2], [a1, a2, a3], [a2, a3, a4]] (symmetric): adjugate and determinant
         k00 = a2 * a4 - a3 * a3
         k01 = a2 * a3 - a1 * a4
@@ -133,21 +137,22 @@ class SlidingHarmonicFit:
         det = a0 * k00 + a1 * k01 + a2 * k02
         if not (math.isfinite(det) and det > 1e-12 * (a0 * a2 * a4 + 1e-300)):
             return None
-
-        def p_inv(x0, x1, x2):
-            return (
-                (k00 * x0 + k01 * x1 + k02 * x2) / det,
-                (k01 * x0 + k11 * x1 + k12 * x2) / det,
-                (k02 * x0 + k12 * x1 + k22 * x2) / det,
-            )
-
-        uc, us, uf = p_inv(c0, c1, c2), p_inv(s0, s1, s2), p_inv(f0, f1, f2)
+        # u = P^-1 x for x = (c0, c1, c2), (s0, s1, s2), (f0, f1, f2)
+        uc0 = (k00 * c0 + k01 * c1 + k02 * c2) / det
+        uc1 = (k01 * c0 + k11 * c1 + k12 * c2) / det
+        uc2 = (k02 * c0 + k12 * c1 + k22 * c2) / det
+        us0 = (k00 * s0 + k01 * s1 + k02 * s2) / det
+        us1 = (k01 * s0 + k11 * s1 + k12 * s2) / det
+        us2 = (k02 * s0 + k12 * s1 + k22 * s2) / det
+        uf0 = (k00 * f0 + k01 * f1 + k02 * f2) / det
+        uf1 = (k01 * f0 + k11 * f1 + k12 * f2) / det
+        uf2 = (k02 * f0 + k12 * f1 + k22 * f2) / det
         # Schur complement S = T - Q^T P^-1 Q and its right-hand side r_t - Q^T P^-1 r_p
-        scc = self._cc - (c0 * uc[0] + c1 * uc[1] + c2 * uc[2])
-        sss = self._ss - (s0 * us[0] + s1 * us[1] + s2 * us[2])
-        scs = self._cs - (c0 * us[0] + c1 * us[1] + c2 * us[2])
-        rc = self._cf - (c0 * uf[0] + c1 * uf[1] + c2 * uf[2])
-        rs = self._sf - (s0 * uf[0] + s1 * uf[1] + s2 * uf[2])
+        scc = cc - (c0 * uc0 + c1 * uc1 + c2 * uc2)
+        sss = ss - (s0 * us0 + s1 * us1 + s2 * us2)
+        scs = cs - (c0 * us0 + c1 * us1 + c2 * us2)
+        rc = cf - (c0 * uf0 + c1 * uf1 + c2 * uf2)
+        rs = sf - (s0 * uf0 + s1 * uf1 + s2 * uf2)
         d2 = scc * sss - scs * scs
         if not (math.isfinite(d2) and d2 > 1e-12 * (scc * sss + 1e-300)):
             return None
@@ -157,49 +162,35 @@ class SlidingHarmonicFit:
             return None
         return amp_c, amp_s
 
-    # -- internals -------------------------------------------------------------------------
-    def _accumulate(self, w, tau, f, c, s, sign) -> None:
-        ws = sign * w
-        t2 = tau * tau
-        pw = (1.0, tau, t2, t2 * tau, t2 * t2)
-        p1, pc, ps, pf = self._p1, self._pc, self._ps, self._pf
-        # the loops over k = 0..4 and 0..2 written out (the same operations in the same order)
-        q0, q1, q2 = ws * pw[0], ws * pw[1], ws * pw[2]
-        p1[0] += q0
-        p1[1] += q1
-        p1[2] += q2
-        p1[3] += ws * pw[3]
-        p1[4] += ws * pw[4]
-        pc[0] += q0 * c
-        ps[0] += q0 * s
-        pf[0] += q0 * f
-        pc[1] += q1 * c
-        ps[1] += q1 * s
-        pf[1] += q1 * f
-        pc[2] += q2 * c
-        ps[2] += q2 * s
-        pf[2] += q2 * f
-        self._cc += ws * c * c
-        self._ss += ws * s * s
-        self._cs += ws * c * s
-        self._cf += ws * c * f
-        self._sf += ws * s * f
 
-    def _rebase(self, d: float) -> None:
-        """Move the time origin ``d`` seconds later: every tau becomes tau - d."""
-        if d == 0.0 or not self._buf:
-            return
-        m = -d
-        m2, m3, m4 = m * m, m * m * m, m * m * m * m
-        q0, q1, q2, q3, q4 = self._p1
-        self._p1 = [
-            q0,
-            q1 + m * q0,
-            q2 + 2 * m * q1 + m2 * q0,
-            q3 + 3 * m * q2 + 3 * m2 * q1 + m3 * q0,
-            q4 + 4 * m * q3 + 6 * m2 * q2 + 4 * m3 * q1 + m4 * q0,
-        ]
-        for p in (self._pc, self._ps, self._pf):
-            r0, r1, r2 = p
-            p[1] = r1 + m * r0
-            p[2] = r2 + 2 * m * r1 + m2 * r0
+def _accumulated(sums: tuple, w, tau, f, c, s, sign) -> tuple:
+    """``sums`` with one sample added (``sign`` 1) or removed (-1): weight ``w``, time ``tau``."""
+    ws = sign * w
+    t2 = tau * tau
+    q1, q2 = ws * tau, ws * t2  # ws times tau^0 is ws itself
+    a0, a1, a2, a3, a4, c0, c1, c2, s0, s1, s2, f0, f1, f2, cc, ss, cs, cf, sf = sums
+    return (
+        a0 + ws, a1 + q1, a2 + q2, a3 + ws * (t2 * tau), a4 + ws * (t2 * t2),
+        c0 + ws * c, c1 + q1 * c, c2 + q2 * c,
+        s0 + ws * s, s1 + q1 * s, s2 + q2 * s,
+        f0 + ws * f, f1 + q1 * f, f2 + q2 * f,
+        cc + ws * c * c, ss + ws * s * s, cs + ws * c * s, cf + ws * c * f, sf + ws * s * f,
+    )  # fmt: skip
+
+
+def _rebased(sums: tuple, d: float) -> tuple:
+    """``sums`` with the time origin moved ``d`` seconds later: every tau becomes tau - d."""
+    m = -d
+    m2, m3, m4 = m * m, m * m * m, m * m * m * m
+    q0, q1, q2, q3, q4, c0, c1, c2, s0, s1, s2, f0, f1, f2, *rest = sums
+    return (
+        q0,
+        q1 + m * q0,
+        q2 + 2 * m * q1 + m2 * q0,
+        q3 + 3 * m * q2 + 3 * m2 * q1 + m3 * q0,
+        q4 + 4 * m * q3 + 6 * m2 * q2 + 4 * m3 * q1 + m4 * q0,
+        c0, c1 + m * c0, c2 + 2 * m * c1 + m2 * c0,
+        s0, s1 + m * s0, s2 + 2 * m * s1 + m2 * s0,
+        f0, f1 + m * f0, f2 + 2 * m * f1 + m2 * f0,
+        *rest,
+    )  # fmt: skip

@@ -15,8 +15,13 @@ Waiting for the carry (``wait_speed``): a co-carrier who follows the object hori
 not start their planned lower while it still moves horizontally faster than ``wait_speed``
 (m/s, default 0.005): their plan's clock stops at the lower's start until the carry has come to
 rest, as a partner who sees the object still travelling would wait (``wait_speed = inf``: the
-plan's own timing, whatever the robot does). On the plan axes alone (the demonstrations) the
-plan runs on its own clock.
+plan's own timing, whatever the robot does). Keeping the load (``keep_fraction``): during
+their lower, the same co-carrier does not lower their hand away from the object: while their
+upward force falls below their share of the weight (their hand is ahead of the object, which
+the robot still holds up), their plan's clock slows, to a stop at ``keep_fraction`` of the
+share, so that they lower with the object as a partner who feels it get lighter does (0: never;
+docs/people.md). On the plan
+axes alone (the demonstrations) the plan runs on its own clock.
 
 Grip loss (the co-carrier lets go): from the first step at which ``t >= release_time`` or
 their grip has travelled ``release_travel`` m horizontally from where it started, the hand
@@ -78,6 +83,8 @@ class CoCarrierParams:
         never). The first of the two triggers.
     wait_speed : float
         m/s (> 0, ``inf``: never wait); see the module docstring.
+    keep_fraction : float
+        [0, 1); see the module docstring.
     """
 
     stiffness: float = 300.0
@@ -97,6 +104,7 @@ class CoCarrierParams:
     release_time: float = math.inf
     release_travel: float = math.inf
     wait_speed: float = 0.005
+    keep_fraction: float = 0.5
 
     def __post_init__(self):
         check_hand_params(self)
@@ -109,6 +117,8 @@ class CoCarrierParams:
         if not (isinstance(self.wait_speed, int | float) and self.wait_speed > 0):
             raise ParameterError("wait_speed", self.wait_speed, "a number > 0 (m/s; inf: never)")
         nonnegative("follow_stiffness", self.follow_stiffness)
+        if not (isinstance(self.keep_fraction, int | float) and 0 <= self.keep_fraction < 1):
+            raise ParameterError("keep_fraction", self.keep_fraction, "a number in [0, 1)")
         plausible("delay", self.delay, "reaction_delay")
         plausible("follow_lag", self.follow_lag, "time_constant")
         plausible("follow_stiffness", self.follow_stiffness, "drag_stiffness")
@@ -147,8 +157,9 @@ class CoCarrier(TaskHand):
         super().reset(seed, start)
         self._trail: np.ndarray | None = None
         self.released_at = math.nan  # time the co-carrier let go (s), NaN while holding
-        self._hold = 0.0  # s the plan's clock has waited for the carry to end
+        self._hold = 0.0  # s the plan's clock has waited (the carry's end, the object)
         self._lowering = False
+        self._rate = 1.0  # the plan clock's rate while keeping the load
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The planned world reference at ``t`` (delayed by ``delay``), each (3,)."""
@@ -177,6 +188,18 @@ class CoCarrier(TaskHand):
         else:
             self._lowering = True
 
+    def _keep(self, t: float, dt: float, lift: float, share: float) -> None:
+        """Slow the plan's clock while lowering ahead of the object: its rate for the next
+        step falls from 1 at an upward force ``lift`` of the full ``share`` (N) to 0 at
+        ``keep_fraction`` of it, and the hand's planned speed with it."""
+        rate = 1.0
+        if (self._lowering and not self._follow[2] and share > 0.0
+                and self.plan_.phase(self._plan_t(t)) == "lower"):  # fmt: skip
+            k = self.params.keep_fraction
+            rate = min(max((lift / share - k) / (1.0 - k), 0.0), 1.0)
+        self._hold += (1.0 - self._rate) * dt
+        self._rate = rate
+
     def step(self, t: float, dt: float, robot_state) -> PersonOutput:
         """Force on the object's far end for ``[t, t + dt)``.
 
@@ -204,6 +227,8 @@ class CoCarrier(TaskHand):
             self._trail = x.copy()
         self._wait(t, v)
         p_ref, v_ref, _ = self.reference(t)
+        if self._rate < 1.0:  # waiting for the object: the hand slows with the clock
+            v_ref = np.array([v_ref[0], v_ref[1], self._rate * v_ref[2]])
         if p.releases:
             released = self._released(t, x)
             if released is not None:
@@ -215,6 +240,7 @@ class CoCarrier(TaskHand):
         p_ref = np.where(self._follow, self._trail, p_ref)
         v_ref = np.where(self._follow, trail_rate, v_ref)
         support = self.support_force(t)
+        self._keep(t, dt, f[2] + support, support)
         f = f + self._noise_vec()
         f[2] += support
         force, saturated = saturate_norm(f, p.force_max)

@@ -394,18 +394,19 @@ class ComanipController:
     def _null_velocity(self, q: np.ndarray) -> np.ndarray | None:
         if self.capability is None and self.params.posture_gain == 0.0:
             return None
-        v_n = np.zeros(N_V)
+        v_n = [0.0] * N_V  # Python floats: the arrays' operations, element by element
         if self.capability is not None:
             v_c = self.capability.null_velocity(q)
             if math.isfinite(v_c.dot(v_c)) or np.isfinite(v_c).all():  # as in step()
-                v_n += v_c
-        v_n[4:] += self.params.posture_gain * (self._q0 - q[3:])
-        # do not drive a joint that is close to its limit further into it
-        qm = q[3:]
-        lo, hi = self.model.q_lower, self.model.q_upper
-        push = ((qm - lo < 0.05) & (v_n[4:] < 0)) | ((hi - qm < 0.05) & (v_n[4:] > 0))
-        v_n[4:][push] = 0.0
-        return v_n
+                v_n = [0.0 + v for v in v_c.tolist()]
+        gain = self.params.posture_gain
+        lo, hi = self.model.q_lower.tolist(), self.model.q_upper.tolist()
+        for i, (qi, q0) in enumerate(zip(q[3:].tolist(), self._q0.tolist(), strict=True)):
+            v = v_n[4 + i] + gain * (q0 - qi)
+            # do not drive a joint that is close to its limit further into it
+            near = (qi - lo[i] < 0.05 and v < 0) or (hi[i] - qi < 0.05 and v > 0)
+            v_n[4 + i] = 0.0 if near else v
+        return np.array(v_n)
 
 
 def _norm(v: np.ndarray) -> float:

@@ -39,6 +39,7 @@ without G_xz, G_yz), ``"learning"`` (learning-phase admittance Lambda = 40, Upsi
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -128,11 +129,9 @@ class WalkerController(DmpModeSteps):
         self.model = model
         opts = dmp_options if isinstance(dmp_options, WalkerDmpOptions) else None
         if mode == "dmp" and opts is not None and opts.xf_path == "follow":
-            from dataclasses import replace as _replace
-
             dp = dmp_params or CoopDmpParams()
             lead = opts.follower.sync_lead
-            dmp_params = _replace(dp, phase_sync=_replace(dp.phase_sync, reference_lead=lead))
+            dmp_params = replace(dp, phase_sync=replace(dp.phase_sync, reference_lead=lead))
         self.dmp = CooperativeDmp(model, dmp_params) if mode == "dmp" else None
         self.dmp_options = dmp_options if dmp_options is not None else WalkerDmpOptions()
         if not isinstance(self.dmp_options, WalkerDmpOptions):
@@ -141,15 +140,15 @@ class WalkerController(DmpModeSteps):
         if not isinstance(sp, WalkerSafetyParams):
             raise ParameterError("safety", safety, "a WalkerSafetyParams")
         if self.dmp_options.emergency_decel != EMERGENCY_DECEL:
-            from dataclasses import replace
-
             sp = replace(sp, brake=replace(sp.brake, decel_linear=self.dmp_options.emergency_decel))
         self.safety = WalkerSafety(sp, profile, dt)
-        self.follower = (
-            SpeedFollower(self.dmp_options.follower, model.t_demo)
-            if mode == "dmp" and self.dmp_options.xf_path == "follow"
-            else None
-        )
+        self.follower = None
+        if mode == "dmp" and self.dmp_options.xf_path == "follow":
+            # a speed estimate above what the walker may command only winds up: the user then
+            # pulls the walker down from its limit at every slower step
+            fp = self.dmp_options.follower
+            fp = replace(fp, v_max=min(fp.v_max, sp.limits.v_forward))
+            self.follower = SpeedFollower(fp, model.t_demo)
         if self.follower is not None:
             # sideways and yaw: the follower's admittances (x is the follower's own)
             fp = self.dmp_options.follower
@@ -310,7 +309,7 @@ class WalkerController(DmpModeSteps):
             return (math.nan,) * 4, stamp, oor
         yaw = float(q[2])
         c, s = math.cos(yaw), math.sin(yaw)
-        fwx, fwy = float(w[0]), float(w[1])
+        fwx, fwy, fwz, _, _, twz = w.tolist()  # the same Python floats as float(w[i])
         # yaw torque about the handle-bar centre (the tool frame), not the sensor origin
         try:
             sx, sy = self.robot_model.position_xy(q, "ft_sensor")
@@ -318,8 +317,8 @@ class WalkerController(DmpModeSteps):
             rx, ry = float(tool[0]) - sx, float(tool[1]) - sy
         except (TypeError, ValueError, IndexError, ParameterError):
             rx = ry = math.nan
-        tz = float(w[5]) - (rx * fwy - ry * fwx)
-        return (c * fwx + s * fwy, -s * fwx + c * fwy, float(w[2]), tz), stamp, oor
+        tz = twz - (rx * fwy - ry * fwx)
+        return (c * fwx + s * fwy, -s * fwx + c * fwy, fwz, tz), stamp, oor
 
     def _base_velocity(self, state, q) -> tuple[float, float, float]:
         try:
