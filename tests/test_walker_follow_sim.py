@@ -25,27 +25,38 @@ def _run(lab, person, ctrl, duration, seed, timeline=()):
     return sim.run(ctrl, duration, lab.q0, seed=seed)
 
 
+def _learned(lab, cfg, person):
+    """The person's gait model from three 15 s learning walks (seeds 1-3)."""
+    vac = cfg.learning_vac
+    demos = [
+        _run(lab, person, lab.controller("learning", vac_params=vac), 15.0, s) for s in (1, 2, 3)
+    ]
+    return learn_from_recordings(demos, cfg.gait)
+
+
+def _pull_and_speed(rec, t_from):
+    """Lowest handle force from ``t_from`` (N) and the walker's mean speed from 10 s (m/s)."""
+    t, f = np.asarray(rec["t"]), np.asarray(rec["ctrl_fx_base"])
+    keep = (t >= t_from) & np.isfinite(f)
+    speed = (rec["base_x"][-1] - rec["base_x"][t >= 10.0][0]) / (t[-1] - 10.0)
+    return float(f[keep].min()), float(speed)
+
+
 def test_follow_walker_does_not_pull_a_user_slower_than_the_learned_gait():
     lab, cfg = WalkerLab(), DmpConfig()
     # a person of the tuning population (seed 1000, person 7: 0.30 m/s, 1.8 s, k = 357 N/m)
     person = load_prior().walker.person(1000, 7)
-    demos = [
-        _run(lab, person, lab.controller("learning", vac_params=cfg.learning_vac), 15.0, s)
-        for s in (1, 2, 3)
-    ]
-    model = learn_from_recordings(demos, cfg.gait)
+    model = _learned(lab, cfg, person)
     slow = 0.7  # today the person walks at 70 % of their demonstrations' pace
     out = {}
     for path in ("follow", "attractor"):
         ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
                               dmp_options=replace(cfg.options, xf_path=path))  # fmt: skip
         rec = _run(lab, person, ctrl, 25.0, 7, [(0.0, "pace", {"factor": slow})])
+        f_min, speed = _pull_and_speed(rec, 4.0)
         t = np.asarray(rec["t"])
-        f = np.asarray(rec["ctrl_fx_base"])
-        keep = (t >= 4.0) & np.isfinite(f)
-        speed = (rec["base_x"][-1] - rec["base_x"][t >= 10.0][0]) / (t[-1] - 10.0)
         intended = float(np.mean(np.asarray(rec["user_v_intended"])[t >= 10.0]))
-        out[path] = (float(f[keep].min()), float(speed / intended))
+        out[path] = (f_min, speed / intended)
     assert model.m_dot_ave > slow * person.mean_speed * 1.1  # the learned gait would lead
     f_min, ratio = out["follow"]
     assert f_min >= -10.0
@@ -61,21 +72,15 @@ def test_no_replayed_gait_ripple_against_a_stiff_arm():
     person's speed (docs/equations.md, "The gait ripple")."""
     lab, cfg = WalkerLab(), DmpConfig()
     person = load_prior().walker.person(1000, 147)
-    demos = [
-        _run(lab, person, lab.controller("learning", vac_params=cfg.learning_vac), 15.0, s)
-        for s in (1, 2, 3)
-    ]
-    model = learn_from_recordings(demos, cfg.gait)
+    model = _learned(lab, cfg, person)
     out = {}
     for gain in (0.0, 1.0):
         opts = replace(cfg.options, follower=replace(cfg.options.follower, ripple_gain=gain))
         ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
                               dmp_options=opts)  # fmt: skip
         rec = _run(lab, person, ctrl, 25.0, 7)
-        t, f = np.asarray(rec["t"]), np.asarray(rec["ctrl_fx_base"])
-        keep = (t >= 2.0) & np.isfinite(f)
-        speed = (rec["base_x"][-1] - rec["base_x"][t >= 10.0][0]) / (t[-1] - 10.0)
-        out[gain] = (float(f[keep].min()), float(speed / person.mean_speed))
+        f_min, speed = _pull_and_speed(rec, 2.0)
+        out[gain] = (f_min, speed / person.mean_speed)
     assert cfg.options.follower.ripple_gain == 0.0
     # the speed estimate is bounded by what the walker may command (no wind-up at the limit)
     assert ctrl.follower.params.v_max == ctrl.limits.v_forward < cfg.options.follower.v_max

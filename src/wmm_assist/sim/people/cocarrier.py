@@ -20,8 +20,7 @@ their lower, the same co-carrier does not lower their hand away from the object:
 upward force falls below their share of the weight (their hand is ahead of the object, which
 the robot still holds up), their plan's clock slows, to a stop at ``keep_fraction`` of the
 share, so that they lower with the object as a partner who feels it get lighter does (0: never;
-docs/people.md). On the plan
-axes alone (the demonstrations) the plan runs on its own clock.
+docs/people.md). On the plan axes alone (the demonstrations) the plan runs on its own clock.
 
 Grip loss (the co-carrier lets go): from the first step at which ``t >= release_time`` or
 their grip has travelled ``release_travel`` m horizontally from where it started, the hand
@@ -192,10 +191,9 @@ class CoCarrier(TaskHand):
         """Slow the plan's clock while lowering ahead of the object: its rate for the next
         step falls from 1 at an upward force ``lift`` of the full ``share`` (N) to 0 at
         ``keep_fraction`` of it, and the hand's planned speed with it."""
-        rate = 1.0
-        if (self._lowering and not self._follow[2] and share > 0.0
+        rate, k = 1.0, self.params.keep_fraction
+        if (k > 0.0 and self._lowering and not self._follow[2] and share > 0.0
                 and self.plan_.phase(self._plan_t(t)) == "lower"):  # fmt: skip
-            k = self.params.keep_fraction
             rate = min(max((lift / share - k) / (1.0 - k), 0.0), 1.0)
         self._hold += (1.0 - self._rate) * dt
         self._rate = rate
