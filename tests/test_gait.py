@@ -64,6 +64,21 @@ def test_multiple_recordings_pool_their_gaits():
     assert learn_gait([a, b]).periods.size == na + nb
 
 
+def test_every_walk_counts_once_in_the_period():
+    # walks of equal length at 1.8, 2.0 and 2.2 s: the fast walk has the most gaits, so the mean
+    # gait duration is pulled below the walks' mean period; the walks' mean is not
+    walks = [walk(p, duration=15.0, seed=s) for s, p in enumerate((1.8, 2.0, 2.2))]
+    by_walk = learn_gait(walks)
+    by_gait = learn_gait(walks, GaitParams(period="gaits"))
+    acf = [segment_gaits(w["t"], w["x"], w["x_dot"]).period_acf for w in walks]
+    assert by_walk.t_demo == pytest.approx(np.mean(acf), rel=1e-12)
+    assert by_gait.t_demo == pytest.approx(by_gait.periods.mean(), rel=1e-12)
+    assert abs(by_walk.t_demo - 2.0) < 0.005 * 2.0
+    assert by_gait.t_demo < by_walk.t_demo - 0.01
+    with pytest.raises(ParameterError, match="period"):
+        GaitParams(period="median")
+
+
 def test_manual_boundaries():
     rec = walk(2.0, noise=0.0)
     b = np.array([1.0, 3.0, 5.0, 7.0])

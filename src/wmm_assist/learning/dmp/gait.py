@@ -98,16 +98,24 @@ class GaitParams:
         gait is reproduced by the cooperative DMP. ``"final"``: the gait's final point (Sec. 5.2
         as printed); cloned under the moving attractor it distorts the gait and pushes the
         walker backwards at each gait start (docs/equations.md).
+    period : {"walks", "gaits"}
+        ``T_demo``. ``"walks"`` (default): the mean over the recordings of each one's period
+        (its NSDF period; the mean of its gaits when its boundaries were given), so every walk
+        counts once and a gait cut short or long at a ringing velocity minimum does not bias it.
+        ``"gaits"``: the mean duration of all complete gaits (0.5.0 and before).
     """
 
     dmp: DmpParams = field(default_factory=DmpParams)
     segment: SegmentParams = field(default_factory=SegmentParams)
     combine: str = "mean"
     attractor: str = "moving"
+    period: str = "walks"
 
     def __post_init__(self):
         if self.combine not in ("mean", "all"):
             raise ParameterError("combine", self.combine, "'mean' or 'all'")
+        if self.period not in ("walks", "gaits"):
+            raise ParameterError("period", self.period, "'walks' or 'gaits'")
         if self.attractor not in ("final", "moving"):
             raise ParameterError("attractor", self.attractor, "'final' or 'moving'")
 
@@ -259,7 +267,7 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
     Returns
     -------
     GaitModel
-        Weights, basis, ``T_demo`` (mean gait period), ``m_dot_ave`` (total distance over total
+        Weights, basis, ``T_demo`` (the gait period, ``params.period``), ``m_dot_ave`` (total distance over total
         duration of the complete gaits) and the periods found.
 
     Raises
@@ -296,7 +304,7 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
             + (f" ({'; '.join(why)})" if why else "")
         )
     disp = np.concatenate([s.displacement for _, _, s in pieces])
-    t_demo = float(periods.mean())
+    t_demo = _t_demo([s for _, _, s in pieces], periods, params.period)
     m_dot_ave = float(disp.sum() / periods.sum())
     dp = params.dmp
     n_samples = int(round(t_demo / dp.delta_t))
@@ -340,6 +348,18 @@ def learn_gait(recordings, params: GaitParams | None = None, boundaries=None) ->
         attractor=params.attractor,
         residual=residual,
     )
+
+
+def _t_demo(segmentations, periods, how: str) -> float:
+    """``T_demo`` (s): the mean of the walks' own periods, or of all complete gaits."""
+    if how == "gaits":
+        return float(periods.mean())
+    walks = [
+        s.period_acf if math.isfinite(s.period_acf) else float(s.periods.mean())
+        for s in segmentations
+        if math.isfinite(s.period_acf) or s.periods.size
+    ]
+    return float(np.mean(walks))
 
 
 def _uniform(t, x, x_dot, load=None):
