@@ -164,12 +164,18 @@ def test_split_on_people_from_the_prior():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 2026-12-16: p95 3.37 s on prior seed 11 (35 of 40 people within 0.06 s, 5 at "
-    "3.1-4.2 s: a later dip taken as the lower); issue 16's 0.2 s goal is not met yet",
-)
-@pytest.mark.parametrize("noise_v", [0.0, 0.003])
+@pytest.mark.parametrize(
+    "noise_v",
+    [
+        0.0,
+        pytest.param(0.003, marks=pytest.mark.xfail(
+            strict=True,
+            reason="measured 0.6.0: p95 0.267 s on prior seed 11 with 3 mm/s of velocity noise "
+            "(34 of 40 within 0.11 s, 5 at 0.16-0.32 s where the noise floor sets the "
+            "threshold, 1 at 2.5 s); without the noise the goal is met",
+        )),
+    ],
+)  # fmt: skip
 def test_split_on_many_people_from_the_prior(noise_v):
     errs = _prior_errors(seed=11, n=40, noise_v=noise_v)
     assert np.percentile(errs, 95) <= 0.2, sorted(errs)[-5:]

@@ -76,15 +76,19 @@ def test_velocity_mae_of_a_known_offset():
     assert m["max_commanded_velocity_mps"]["x"] == pytest.approx(vmax)
 
 
-def test_force_mae_of_a_known_offset_relative_to_the_peak_support():
+def test_force_mae_of_a_known_offset_relative_to_the_maximal_support():
     m = reproduction_metrics(CFG, [demo()], [SPLIT], reproduction(f_offset=0.5), CTL)
     for step in ("lift", "lower"):
         assert m["force_mae_by_step_N"][step] == pytest.approx(0.5, abs=1e-3)
     peak = {"lift": 20.0 + 100.0 * H, "lower": 15.0}
     assert m["max_support_force_N"]["lift"] == pytest.approx(peak["lift"], rel=1e-3)
     assert m["max_support_force_N"]["lower"] == pytest.approx(peak["lower"], rel=1e-3)
-    assert m["force_mae_step"] == "lower"  # the same 0.5 N is more of the smaller peak
-    assert m["force_mae_rel"] == pytest.approx(0.5 / 15.0, rel=1e-2)
+    # the largest step MAE (N) over the scenario's maximal support force (the lift's peak)
+    worst = m["force_mae_step"]
+    assert m["force_mae_by_step_N"][worst] == max(m["force_mae_by_step_N"].values())
+    assert m["force_mae_rel"] == pytest.approx(0.5 / peak["lift"], rel=1e-2)
+    # each step over its own peak (0.5.0's reading): the same 0.5 N is more of the lower's 15 N
+    assert m["force_mae_step_rel"] == pytest.approx(0.5 / 15.0, rel=1e-2)
     assert m["target_error_max_rel"] == 0.0 and m["fault"] == ""
 
 

@@ -98,7 +98,12 @@ def build(scenario):
     bias = SensorConfig(bias=scenario.sensor_bias)
     if scenario.name == "comanip":
         from ..experiments.comanip.config import ComanipConfig
-        from ..experiments.comanip.scenario import _people, _rig, start_configuration
+        from ..experiments.comanip.scenario import (
+            COMANIP_SERVO,
+            _people,
+            _rig,
+            start_configuration,
+        )
         from ..robot.model import WmmModel
         from ..sim.people.comanip_plan import TaskPlan
 
@@ -108,7 +113,9 @@ def build(scenario):
         share = float(cfg.weight_shares[near])
         q0, _ = start_configuration(cfg, WmmModel(end_effector="attachment"))
         scene = _rig(cfg, mass).scene
-        robot = SimRobot(scene, SimulatedFTSensor(bias, scene.config.spec.sensor))
+        robot = SimRobot(
+            scene, SimulatedFTSensor(bias, scene.config.spec.sensor), servo=COMANIP_SERVO
+        )
         robot.reset(q0, seed=scenario.seed)
         task = cfg.task(pause=cfg.repro_pause, start_rest=cfg.repro_start_rest)
         _, co = _people(cfg, mass, share, task, follow=True, plan=TaskPlan.nominal(task))

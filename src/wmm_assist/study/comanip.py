@@ -202,6 +202,7 @@ def _run_person(setup, pair, ctx: PersonContext, plan: FaultPlan | None = None):
         "target_error_printed_max_rel": printed["target_error_max_rel"],
         "target_error_axis_max_rel": _num(m.get("target_error_max_rel")),
         "force_mae_rel": _num(m.get("force_mae_rel")),
+        "force_mae_step_rel": _num(m.get("force_mae_step_rel")),
         "force_mae_time_aligned_N": _num(
             max(m.get("force_mae_time_aligned_N", {}).values(), default=math.nan)
         ),  # fmt: skip

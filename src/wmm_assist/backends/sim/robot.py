@@ -27,7 +27,6 @@ an event; the next command resumes. A controller sending every 10 ms never trips
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from operator import sub, truediv
 
 import mujoco
@@ -44,16 +43,9 @@ from ...runtime.watchdog import DEFAULT_WATCHDOG, CommandWatchdog, WatchdogConfi
 from ...safety.limits import EMERGENCY_DECEL
 from ...sim.scene import Scene
 from ...sim.sensor import SimulatedFTSensor
+from .servo import ServoConfig
 
 _SITE = mujoco.mjtObj.mjOBJ_SITE
-
-
-@dataclass(frozen=True)
-class ServoConfig:
-    """The simulated joint-velocity servo: integral gain on the position error (1/s)."""
-
-    integral_gain: float = 1.0
-    max_integral: float = 0.05  # rad
 
 
 class SimRobot:
@@ -73,6 +65,8 @@ class SimRobot:
         The protective stop decelerates at most at the tip-over deceleration over this margin
         (:func:`~wmm_assist.robot.tipping.tip_over_decel`, default :data:`TIP_MARGIN` = 1.2);
         see :meth:`protective_decel`.
+    servo : ServoConfig
+        The arm's joint servo (default :class:`ServoConfig`).
 
     Attributes
     ----------
@@ -87,12 +81,17 @@ class SimRobot:
         emergency_decel: float = EMERGENCY_DECEL,
         watchdog: WatchdogConfig | None = DEFAULT_WATCHDOG,
         tip_margin: float = TIP_MARGIN,
+        servo: ServoConfig | None = None,
     ):
         self.scene = scene
         self.model, self.data = scene.model, scene.data
         self.sensor = sensor or SimulatedFTSensor(hardware=scene.config.spec.sensor)
         self.base = MecanumKinematics(scene.config.spec.base)
-        self.servo = ServoConfig()
+        m = self.model
+        kp = m.actuator_gainprm[3:10, 0]
+        self._torque_error = (m.actuator_forcerange[3:10, 1] / kp).tolist()  # rad
+        self._kv_kp = (-m.actuator_biasprm[3:10, 2] / kp).tolist()  # s: the damping's error
+        self.servo = ServoConfig() if servo is None else servo
         self.wheel_speed_limit = scene.config.spec.base.wheel_speed_limit
         self.wheel_accel_limit = scene.config.spec.base.wheel_accel_limit
         radius = self._radius = scene.config.spec.base.wheel_radius
@@ -120,6 +119,7 @@ class SimRobot:
         self._qpos10 = d.qpos[:10]
         self._qvel10 = d.qvel[:10]
         self._qpos_arm = d.qpos[3:10]
+        self._qvel_arm = d.qvel[3:10]
         self._ctrl = d.ctrl
         self._ctrl_arm = d.ctrl[3:10]
         self._act_arm = d.actuator_force[3:10]
@@ -139,6 +139,19 @@ class SimRobot:
         self._site_cache: dict[str, tuple] = {}
         self.watchdog = CommandWatchdog(watchdog) if watchdog is not None else None
         self.reset(np.zeros(10))
+
+    @property
+    def servo(self) -> ServoConfig:
+        """The arm's joint servo; may be replaced between runs."""
+        return self._servo
+
+    @servo.setter
+    def servo(self, config: ServoConfig) -> None:
+        if not isinstance(config, ServoConfig):
+            raise ParameterError("servo", config, "a ServoConfig")
+        self._servo = config
+        k = 1.0 + config.reference_margin
+        self._ref_lead = [k * e for e in self._torque_error]  # inf when off
 
     # -- life cycle ----------------------------------------------------------------------------
     def reset(self, q0, seed: int | None = 0) -> None:
@@ -271,22 +284,30 @@ class SimRobot:
         ctrl[2] = tz
         h = dt * n_steps
         # the joint servo, per joint in floats (the same operations as numpy's, element by element):
-        # reference clipped to the joint limits, integral of its error clipped to max_integral
+        # reference clipped to the joint limits and to the torque limit's error (anti-windup),
+        # integral of its error clipped to max_integral
         g = self.servo
         gain, top = g.integral_gain, g.max_integral
         bottom = -top
         q_ref, integral, ctrl_arm = [], [], []
-        for r, v, lo, hi, p, i in zip(
+        for r, v, lo, hi, p, i, e, c, w in zip(
             self._q_ref,
             self._arm_cmd_list,
             self._qlo_list,
             self._qhi_list,
             self._qpos_arm.tolist(),
             self._integral,
+            self._ref_lead,
+            self._kv_kp,
+            self._qvel_arm.tolist(),
             strict=True,
         ):
             r = r + v * h
             r = lo if r < lo else (hi if r > hi else r)
+            # anti-windup: the torque asked for, kp (r + i - p) - kv w, stays within the margin
+            # of the limit (a joint held at its limit drags its reference along)
+            m = p - i + c * w
+            r = m - e if r < m - e else (m + e if r > m + e else r)
             i = i + gain * (r - p) * h
             i = bottom if i < bottom else (top if i > top else i)
             q_ref.append(r)

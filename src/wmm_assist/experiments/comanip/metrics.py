@@ -193,7 +193,9 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl, static_load
     ``demos``/``splits``: the demonstrations and their step splits; ``rep``: the reproduction;
     ``ctl``: anything with the controller's record ``reached_`` (dict) and ``fault`` (str).
     Force MAE: the reproduced ``f_est`` against the mean demonstrated force at the same
-    displacement from the step's start, relative to the peak demonstrated force; velocity MAE:
+    displacement from the step's start; ``force_mae_rel`` is the largest of lift and lower
+    over the maximal support force (the larger of the two steps' peaks of the mean
+    demonstrated force), ``force_mae_step_rel`` each step over its own peak; velocity MAE:
     the measured carry velocity against the mean demonstrated one on a common progress grid,
     relative to the largest commanded velocity, worst axis. A step that never started or
     never moved gives ``inf`` for its MAE entries.
@@ -249,10 +251,14 @@ def _force_mae(tg, demos, splits, rep, static_load) -> dict:
         f_pos[step] = float(np.mean(np.abs(f_rep - demo_z)))
         f_peak[step] = float(np.max(np.abs(demo_t)))
         f_rel[step] = f_pos[step] / f_peak[step]
-    worst = max(f_rel, key=lambda k: f_rel[k])
-    return dict(force_mae_N=f_pos[worst], force_mae_rel=f_rel[worst], force_mae_step=worst,
-                force_mae_by_step_N=f_pos, force_mae_time_aligned_N=f_time,
-                max_support_force_N=f_peak)  # fmt: skip
+    # the paper's reading: the largest step MAE over the scenario's maximal support force
+    # (docs/equations.md); the 0.5.0 reading, each step over its own peak, beside it
+    worst = max(f_pos, key=lambda k: f_pos[k])
+    support = max(f_peak.values(), default=math.nan)
+    rel = f_pos[worst] / support if math.isfinite(f_pos[worst]) else math.inf
+    return dict(force_mae_N=f_pos[worst], force_mae_rel=rel, force_mae_step=worst,
+                force_mae_step_rel=max(f_rel.values()), force_mae_by_step_N=f_pos,
+                force_mae_time_aligned_N=f_time, max_support_force_N=f_peak)  # fmt: skip
 
 
 def _velocity_mae(tg, demos, splits, rep) -> dict:

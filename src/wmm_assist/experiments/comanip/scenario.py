@@ -10,6 +10,7 @@ import numpy as np
 
 from ...backends.sim.robot import SimRobot
 from ...backends.sim.runner import Contact, Simulation
+from ...backends.sim.servo import ServoConfig
 from ...core.constants import GRAVITY
 from ...io.recording import Recording
 from ...robot.model import WmmModel
@@ -21,6 +22,11 @@ from ...sim.scene import ObjectConfig, Scene, SceneConfig
 from ...skills.comanip import ComanipController, ComanipModel, ControlParams, ReproductionParams
 from .config import ComanipConfig
 
+#: The arm is driven by joint speeds from the whole-body inverse kinematics: a joint held at
+#: its torque limit does not wind up a reference to spring back to (docs/equations.md, "The
+#: simulated joint servo").
+COMANIP_SERVO = ServoConfig.velocity()
+
 
 @dataclass
 class _Rig:
@@ -31,7 +37,7 @@ class _Rig:
 def _rig(config: ComanipConfig, mass: float) -> _Rig:
     obj = ObjectConfig(mass=mass, length=config.object_length)
     scene = Scene(SceneConfig(end_effector="attachment", carried_object=obj))
-    return _Rig(scene, SimRobot(scene))
+    return _Rig(scene, SimRobot(scene, servo=COMANIP_SERVO))
 
 
 def start_configuration(config: ComanipConfig, model: WmmModel) -> tuple[np.ndarray, dict]:

@@ -41,7 +41,8 @@ class LearnParams:
     gmm : GMMParams
         EM settings (its ``n_components`` is replaced per step).
     stiffness : StiffnessParams
-        Eq 26 settings.
+        Eq 26 settings (ridge 1e-9 m^2: nearly the paper's plain least squares, defined when
+        Phi is rank deficient; docs/equations.md "Lower-step force").
     force_column : str
         ``"f"`` (default): the measured F/T wrench ``fx, fy, fz`` (tool weight compensated),
         with ``static_load`` subtracted. ``"demonstrator"``: the simulator's ground truth
@@ -80,7 +81,7 @@ class LearnParams:
 
     n_components: tuple[int, int, int] = (10, 12, 10)
     gmm: GMMParams = field(default_factory=lambda: GMMParams(reg_covar=1e-6, seed=0))
-    stiffness: StiffnessParams = field(default_factory=lambda: StiffnessParams(ridge=1e-6))
+    stiffness: StiffnessParams = field(default_factory=lambda: StiffnessParams(ridge=1e-9))
     force_column: str = "f"
     static_load: tuple[float, float, float] | None = None
     mass: float | None = None
