@@ -32,11 +32,7 @@ SEEDS = range(10)
 #: Before the displacement fit 18 of 30 runs missed the force MAE in the lower step (0.10-0.56).
 #: Empty since 0.4.0: seed 9 at 5 kg (0.0945 in 0.3.0, the lower's eq-25 fit 3.5 N off at its
 #: clamped deep end) measures 0.082 with the finite-time arrival (ReproductionParams.min_speed).
-KNOWN_SHORT: dict[tuple[int, str, str], float] = {
-    # 0.6.0: eq 25's fit of seed 2's 5 kg lift oscillates around the smooth demonstrated force
-    # (7.4 N MAE of a 66 N peak); docs/equations.md, "Lower-step force"
-    (2, "5kg", "force_mae_rel"): 0.1112,
-}
+KNOWN_SHORT: dict[tuple[int, str, str], float] = {}
 
 
 @pytest.fixture(scope="module")

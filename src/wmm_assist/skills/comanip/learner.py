@@ -58,7 +58,8 @@ class LearnParams:
     motion : tuple of 3 DSParams
         The convergent motion of lift, carry, lower (:func:`wmm_assist.learning.ds.fit`).
     spring_bandwidth : float
-        Scale of the position-marginal standard deviations in eq 25's weights (default 5).
+        Scale of the position-marginal standard deviations in eq 25's weights (default 7; 5
+        up to 0.5.0).
         With the EM components' own widths (1) the components barely overlap in z, so eq 25
         is close to ``K_k (mu_k - z)`` near each centre: zero force at every centre, and the
         least squares of eq 26 leaves ~30 N RMS on a 50 N profile. Widened weights overlap and
@@ -86,7 +87,7 @@ class LearnParams:
     static_load: tuple[float, float, float] | None = None
     mass: float | None = None
     motion: tuple = field(default_factory=lambda: (_DS_1D, _DS_2D, _DS_1D))
-    spring_bandwidth: float = 5.0
+    spring_bandwidth: float = 7.0
     spring_data: str = "displacement"
     spring_grid: int = 400
     split: SplitParams = field(default_factory=SplitParams)
