@@ -229,14 +229,21 @@ def _last_command_and_stop(served, t_after: float) -> tuple[float, float, float]
     )
 
 
-def _skip_if_stopped_on_a_late_tick(log_path: Path) -> None:
-    """The controller's safety layer stopped the walk (and latched) because the machine held
-    the controller past its sensor's staleness limit (a missed deadline, then a stale sample):
-    the safe reaction, but not the walk this test needs. About 1 run in 20 on a 2-core machine
-    with the simulator, the controller and the test sharing it."""
-    events = [e[1] for e in read_stream(log_path).events]
-    if "safety:stale" in events and "runtime:deadline_miss" in events:
-        pytest.skip("the controller stopped on stale data after a missed deadline (machine load)")
+def _assert_walking(served, ctl_log: Path) -> None:
+    """The served walker walks: its mean speed over the last second above 0.05 m/s (a gait's
+    speed swings through its minima, so one sample can be near zero while it walks).
+
+    Skipped, not failed, when the controller's safety layer stopped the walk (and latched)
+    because the machine held the controller past its sensor's staleness limit (a missed
+    deadline, then a stale sample): the safe reaction, but not the walk the test needs. About 1
+    run in 20 on a 2-core machine with the simulator, the controller and the test sharing it."""
+    t = np.asarray(served["t"])
+    speed = float(np.asarray(served["base_vx"])[t >= t[-1] - 1.0].mean())
+    if not speed > 0.05:
+        events = [e[1] for e in read_stream(ctl_log).events]
+        if "safety:stale" in events and "runtime:deadline_miss" in events:
+            pytest.skip("the controller stopped on stale data after a missed deadline (load)")
+    assert speed > 0.05, f"the walker is not walking: {speed:.3f} m/s"
 
 
 def test_killing_the_controller_stops_the_served_robot(tmp_path, learned_gait_file, domain):
@@ -245,13 +252,7 @@ def test_killing_the_controller_stops_the_served_robot(tmp_path, learned_gait_fi
     try:
         # mid-walk: the user has walked 3 s (the served log, simulated time)
         rec = _wait_for_stream(tmp_path / "served" / "served.arrows", GRIP + 3.0)
-        # walking: the mean speed over the last second (a gait's speed swings through its
-        # minima, so one sample can be near zero while the walker walks)
-        t = np.asarray(rec["t"])
-        recent = np.asarray(rec["base_vx"])[t >= t[-1] - 1.0]
-        if not recent.mean() > 0.05:
-            _skip_if_stopped_on_a_late_tick(tmp_path / "ctl" / "log.arrows")
-        assert recent.mean() > 0.05, f"the walker is not walking: {recent.mean():.3f} m/s"
+        _assert_walking(rec, tmp_path / "ctl" / "log.arrows")
         robot.send_signal(signal.SIGKILL)
         robot.wait(TIMEOUT)
         t_kill_wall = time.time()
@@ -289,13 +290,7 @@ def test_sigint_sends_zero_commands_and_leaves_a_readable_log(tmp_path, learned_
     robot = _robot(tmp_path, learned_gait_file, domain, 60.0)
     try:
         rec = _wait_for_stream(tmp_path / "served" / "served.arrows", GRIP + 3.0)
-        # walking: the mean speed over the last second (a gait's speed swings through its
-        # minima, so one sample can be near zero while the walker walks)
-        t = np.asarray(rec["t"])
-        recent = np.asarray(rec["base_vx"])[t >= t[-1] - 1.0]
-        if not recent.mean() > 0.05:
-            _skip_if_stopped_on_a_late_tick(tmp_path / "ctl" / "log.arrows")
-        assert recent.mean() > 0.05, f"the walker is not walking: {recent.mean():.3f} m/s"
+        _assert_walking(rec, tmp_path / "ctl" / "log.arrows")
         robot.send_signal(signal.SIGINT)
         code = _finish(robot)
         assert _finish(server) == 0, (tmp_path / "serve.err").read_text()

@@ -354,10 +354,10 @@ def _t_demo(segmentations, periods, how: str) -> float:
     """``T_demo`` (s): the mean of the walks' own periods, or of all complete gaits."""
     if how == "gaits":
         return float(periods.mean())
+    # a recording cut by hand has no NSDF period, but at least one gait
     walks = [
         s.period_acf if math.isfinite(s.period_acf) else float(s.periods.mean())
         for s in segmentations
-        if math.isfinite(s.period_acf) or s.periods.size
     ]
     return float(np.mean(walks))
 
