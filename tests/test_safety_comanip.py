@@ -145,3 +145,54 @@ def test_comanip_fuzz_stream(wmm, cls):
     # detected within the frozen window (50 ms) or the staleness age (50 ms) at the latest
     assert 3.0 <= t_fault <= 3.0 + 0.06 + 1e-9, (cls, t_fault)
     assert ctl.mode == "stop"
+
+
+def _stalled(wmm, t):
+    """Joint 2 at its 40 N m limit and sagging at 0.2 rad/s against its command."""
+    from dataclasses import replace
+
+    s = state(wmm, t, live(int(round(t / DT))), tau=np.array([0.0, 40.0, 0, 0, 0, 0, 0]))
+    q_dot = np.zeros(10)
+    q_dot[4] = -0.2
+    return replace(s, q_dot=q_dot)
+
+
+def _stop_time(ctl, wmm, duration):
+    for k in range(int(round(duration / DT))):
+        ctl.step(DT, _stalled(wmm, k * DT))
+        if ctl.mode == "stop":
+            return k * DT
+    return math.inf
+
+
+def test_a_stalled_joint_stops_a_reproduction_after_1_s_a_demonstration_after_8(wmm):
+    from test_tasks_comanip import plan_recording
+    from wmm_assist.skills.comanip import LearnParams, learn_from_recordings
+
+    demo = ComanipController(wmm, ControlParams(null_space=False))
+    t_demo = _stop_time(demo, wmm, 9.0)
+    assert 8.0 - 1e-6 <= t_demo <= 8.0 + 2 * DT and demo.fault == "torque_saturation"
+    recs = [plan_recording(s)[0] for s in range(3)]
+    skill = learn_from_recordings(recs, LearnParams(mass=1.0, static_load=(0.0, 0.0, -4.9)))
+    rep = ComanipController(wmm, ControlParams(null_space=False), skill=skill)
+    t_rep = _stop_time(rep, wmm, 2.0)
+    assert 1.0 - 1e-6 <= t_rep <= 1.0 + 2 * DT and rep.fault == "torque_saturation"
+
+
+def test_longest_stall_on_a_recording_with_known_stalls():
+    from wmm_assist.experiments.comanip.torque_stall import longest_stall_s
+    from wmm_assist.io.recording import Recording
+
+    t = np.arange(0.0, 5.0, DT)
+    cols = {"t": t}
+    for i in range(1, 8):
+        cols[f"tau_{i}"] = np.zeros_like(t)
+        cols[f"joint_{i}"] = np.zeros_like(t)
+        cols[f"cmd_joint_{i}"] = np.zeros_like(t)
+    at_limit = (t >= 1.0) & (t < 1.7)  # joint 2 at its limit for 0.7 s ...
+    cols["tau_2"] = np.where(at_limit, -40.0, 5.0)
+    cols["cmd_joint_2"] = np.where((t >= 1.2) & (t < 1.6), 0.3, 0.0)  # ... missing it 0.4 s
+    cols["tau_6"] = np.where(t >= 3.0, 16.0, 0.0)  # at its limit, but following its command
+    assert longest_stall_s(Recording(cols)) == pytest.approx(0.4, abs=1e-9)
+    cols["cmd_joint_2"] = np.where((t >= 1.2) & (t < 1.6), 0.04, 0.0)  # within the 0.05 lag
+    assert longest_stall_s(Recording(cols)) == 0.0

@@ -150,6 +150,7 @@ def test_closed_loop_grip_loss_1kg_hold_then_lower_to_rest(lab):
     t_fault = _event_time(rec, "safety:grip_loss")
     assert RELEASE < t_fault <= RELEASE + 1.0  # detected within 1 s of the release
     assert ctl.fault == "grip_loss" and ctl.mode == "grip_rest"
+    assert math.isnan(_event_time(rec, "safety:capacity"))  # the arm could hold it alone
     t = np.asarray(rec["t"])
     mode = np.asarray(rec["ctrl_mode"])
     # the state machine is in the log: hold, lower, rest, in that order
@@ -174,6 +175,9 @@ def test_closed_loop_grip_loss_1kg_hold_then_lower_to_rest(lab):
 @pytest.mark.slow
 def test_closed_loop_grip_loss_5kg_detected_within_limits(lab):
     rec, ctl = reproduce_with_release(lab, 5.0)
+    # the check before the carry said so on the first tick (the experiment's policy: warn)
+    assert _event_time(rec, "safety:capacity") == pytest.approx(float(rec["t"][0]), abs=0.02)
+    assert ctl.carry_capacity.holdable_ < 2.0
     # the arm cannot hold 5 kg alone: the object falls, and the falling load's catch (about
     # 180 N) trips the tool-force limit before the support reads as let go (it reads as pressed
     # down, which is no release): the first stop, whichever it is, comes within 1 s
@@ -187,35 +191,29 @@ def test_closed_loop_grip_loss_5kg_detected_within_limits(lab):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured: the simulated arm cannot hold 5 kg on a 1 m "
-                   "object alone; joint 2 reaches its 40 N m limit within 0.1 s of the release "
-                   "and the object falls (docs/safety.md, NOT covered)")  # fmt: skip
+                   "object alone (the check before the carry: about 1.2 kg; "
+                   "test_carry_capacity.py); joint 2 reaches its 40 N m limit within 0.1 s of "
+                   "the release and the object falls (docs/safety.md, NOT covered)")  # fmt: skip
 def test_closed_loop_grip_loss_5kg_object_not_dropped(lab):
     rec, ctl = reproduce_with_release(lab, 5.0)
     assert -np.min(np.asarray(rec["tool_vz"])) <= 0.1
 
 
-def test_the_arm_alone_holds_at_most_about_2_kg_at_the_start_pose():
-    """Why a 3 or 5 kg object cannot be held after a release (docs/safety.md, NOT covered):
-    joint 2's static torque, the arm's own weight plus the object's, against its 40 N m limit,
-    from the model (MuJoCo's bias forces for the arm, J^T F for the object)."""
-    import mujoco
+@pytest.mark.slow
+def test_the_posture_term_keeps_the_holdable_mass_near_the_start(lab):
+    """The check before the carry is made once, at the start pose; it is not optimistic: through
+    lift and carry (up to the release) the mass the arm could hold alone never falls below it
+    by more than 5 % (the null-space term of eq 9 raises it: 1.23 -> about 1.49 kg here)."""
+    from wmm_assist.robot.holding import holdable_mass
 
-    from wmm_assist.robot import presets
-    from wmm_assist.robot.capability import payload_torques
-    from wmm_assist.robot.model import WmmModel
-    from wmm_assist.safety.comanip import TorqueSaturationParams
-    from wmm_assist.sim.scene import Scene, SceneConfig
-
-    q = presets.q_full(presets.COMANIP_ARM_Q)
-    scene = Scene(SceneConfig(end_effector="attachment"))
-    scene.data.qpos[:10] = q
-    mujoco.mj_forward(scene.model, scene.data)
-    arm = scene.data.qfrc_bias[scene.arm_dof]
-    per_kg = payload_torques(WmmModel(), q, 1.0)
-    limit = TorqueSaturationParams().limits[1]
-    np.testing.assert_allclose(payload_torques(WmmModel(), q, 5.0), 5.0 * per_kg, rtol=1e-9)
-    holdable = (limit - abs(arm[1])) / abs(per_kg[1])
-    assert 1.5 < holdable < 2.5  # 2.2 kg
-    for mass in (3.0, 5.0):
-        assert abs(arm[1] + mass * per_kg[1]) > limit
-    assert abs(arm[1] + 1.0 * per_kg[1]) < limit
+    rec, ctl = reproduce_with_release(lab, 1.0)
+    cap = ctl.carry_capacity
+    model = lab[1.0][2]
+    t = np.asarray(rec["t"])
+    cols = ["base_x", "base_y", "base_yaw"] + [f"joint_{j}" for j in range(1, 8)]
+    q = np.column_stack([rec[c] for c in cols])
+    held = [holdable_mass(model, qk, cap.limits, cap.params.object_com)
+            for qk in q[(t < RELEASE)][::20]]  # fmt: skip
+    assert cap.holdable_ == pytest.approx(held[0], rel=1e-3)  # the first logged pose
+    assert min(held) >= 0.95 * held[0]
+    assert max(held) > 1.1 * held[0]  # eq 9 at work: the capability rises along the task

@@ -85,15 +85,18 @@ def _controller(task: str, model_path: Path) -> tuple[Any, Any, str]:
         )  # fmt: skip
         return ctrl, wmm, "walker"
     from ..experiments.comanip.config import ComanipConfig
-    from ..skills.comanip import ComanipController, ComanipModel, ControlParams, ReproductionParams
+    from ..skills.comanip import ComanipController, ComanipModel, ReproductionParams
 
     if not isinstance(model, ComanipModel):
         raise ParameterError("--model", str(model_path), "a co-manipulation model")
     wmm = WmmModel(end_effector="attachment")
+    from dataclasses import replace
+
+    # on a robot, the check before the carry refuses an object the arm could not hold alone
+    cfg = replace(ComanipConfig(), capacity_policy="refuse")
     ctrl = ComanipController(
-        wmm, ControlParams(), skill=model,
-        reproduction=ReproductionParams(targets=ComanipConfig().targets),
-    )  # fmt: skip
+        wmm, cfg.control(), skill=model, reproduction=ReproductionParams(targets=cfg.targets)
+    )
     return ctrl, wmm, "attachment"
 
 

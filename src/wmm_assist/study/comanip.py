@@ -44,7 +44,12 @@ DEFAULTS: dict[str, Any] = {"prior": None, "n_demos": 4, "start": "initial",
                             "cocarrier_release_time": math.inf,
                             "cocarrier_release_travel": math.inf}  # fmt: skip
 
-UNITS = {"step_boundary_error_s": "s", "object_mass": "kg", "stiffness_residual_rms_N": "N"}
+UNITS = {
+    "step_boundary_error_s": "s",
+    "object_mass": "kg",
+    "holdable_alone_kg": "kg",
+    "stiffness_residual_rms_N": "N",
+}
 
 _LAB: dict[str, Any] = {}
 
@@ -108,12 +113,12 @@ def _run_person(setup, pair, ctx: PersonContext, plan: FaultPlan | None = None):
     from ..backends.sim.runner import Contact, Simulation
     from ..experiments.comanip.metrics import reproduction_metrics, split_errors
     from ..experiments.comanip.scenario import _rig, log_step_truth
+    from ..experiments.comanip.torque_stall import longest_stall_s
     from ..sim.people.cocarrier import CoCarrier
     from ..sim.people.comanip_plan import TaskPlan
     from ..sim.people.demonstrator import Demonstrator
     from ..skills.comanip import (
         ComanipController,
-        ControlParams,
         ReproductionParams,
         learn_from_recordings,
         split_demonstration,
@@ -143,6 +148,7 @@ def _run_person(setup, pair, ctx: PersonContext, plan: FaultPlan | None = None):
         "scenario": "demonstrations",
         "step_boundary_error_s": split_errors(splits, truths)["max_s"],
         "demo_duration_mean_s": float(np.mean([p.duration for p in plans])),
+        "demo_torque_stall_max_s": max(longest_stall_s(r) for r in demos),
     }
     from ..experiments.comanip.run import learn_params
 
@@ -159,7 +165,7 @@ def _run_person(setup, pair, ctx: PersonContext, plan: FaultPlan | None = None):
                "release_travel": setup.cocarrier_release_travel}  # fmt: skip
     co = CoCarrier(replace(pair.cocarrier, task=task, follow_axes=(True, True, False), **release),
                    plan=TaskPlan.nominal(task))  # fmt: skip
-    ctl = ComanipController(model, ControlParams(), skill=skill,
+    ctl = ComanipController(model, setup.control(), skill=skill,
                             reproduction=ReproductionParams(targets=setup.targets))  # fmt: skip
     done_at = [math.inf]
 
@@ -209,6 +215,10 @@ def _run_person(setup, pair, ctx: PersonContext, plan: FaultPlan | None = None):
         "velocity_mae_rel": _num(m.get("velocity_mae_rel")),
         "reached_by_skill": mc.reached_by_skill(step_end),
         "faulted": float(bool(ctl.fault)),
+        # the check before the carry: could the arm hold the object alone (1/0)?
+        "holdable_alone_kg": _num(m.get("holdable_alone_kg")),
+        "holdable_alone": float(mass <= m.get("holdable_alone_kg", math.nan)),
+        "repro_torque_stall_max_s": longest_stall_s(rep),
         **plan.columns(rep, *repro),
     }
 

@@ -10,7 +10,9 @@ import numpy as np
 from ...core.errors import ParameterError
 from ...core.validation import finite_array, in_range, positive, positive_int
 from ...sim.people.comanip_plan import ComanipTaskParams
-from ...skills.comanip import ReproductionParams
+from ...skills.comanip import ControlParams, ReproductionParams
+from ...skills.comanip.capacity import POLICIES, CarryCapacityParams
+from ...skills.comanip.params import ComanipSafetyParams
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,11 @@ class ComanipConfig:
         first of the two (``inf``, the default: never; see
         :class:`~wmm_assist.sim.people.cocarrier.CoCarrierParams`). The robot detects it and
         holds, then lowers the object (docs/safety.md).
+    capacity_policy : {"warn", "refuse", "off"}
+        The reproduction's check that the arm could hold the bar alone (centre of mass
+        ``object_length / 2`` past the tool point; :mod:`wmm_assist.skills.comanip.capacity`).
+        "warn" (default here, unlike the controller's "refuse"): the paper's 3 and 5 kg carries
+        run, with the event ``safety:capacity`` in their log.
     seed : int
     """
 
@@ -82,6 +89,7 @@ class ComanipConfig:
     opt_k_n: float = 2.0
     cocarrier_release_time: float = math.inf
     cocarrier_release_travel: float = math.inf
+    capacity_policy: str = "warn"
     seed: int = 0
 
     def __post_init__(self):
@@ -118,7 +126,16 @@ class ComanipConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
                 raise ParameterError(name, v, "a number > 0 (inf: never)")
+        if self.capacity_policy not in POLICIES:
+            raise ParameterError("capacity_policy", self.capacity_policy, f"one of {POLICIES}")
         positive_int("seed", self.seed, minimum=0)
+
+    def control(self) -> ControlParams:
+        """The reproduction's controller parameters: the defaults, with the carry-capacity check
+        set for this bar under ``capacity_policy``."""
+        cap = CarryCapacityParams(object_com=(0.0, 0.0, self.object_length / 2),
+                                  policy=self.capacity_policy)  # fmt: skip
+        return ControlParams(safety=ComanipSafetyParams(capacity=cap))
 
     def task(
         self, pause: float | None = None, start_rest: float | None = None

@@ -61,5 +61,10 @@ def notes(notes: list[str], key: str, m: dict) -> None:
     if not m.get("velocity_mae_rel", math.inf) <= 0.121:
         notes.append(f"{key}: carry velocity MAE {m.get('velocity_mae_rel'):.3f} of the max "
                      "commanded velocity, above the paper's 12.1 %")  # fmt: skip
+    hold, mass = m.get("holdable_alone_kg", math.nan), m.get("object_mass_kg", math.nan)
+    if hold < mass:
+        notes.append(f"{key}: the arm could not hold the object alone if the co-carrier let go "
+                     f"(it holds {hold:.2f} kg at the start pose; event safety:capacity, "
+                     "docs/safety.md)")  # fmt: skip
     if m.get("fault"):
         notes.append(f"{key}: the reproduction stopped on a fault: {m['fault']}")

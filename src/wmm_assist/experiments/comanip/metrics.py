@@ -191,7 +191,8 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl, static_load
 
     ``config``: anything with ``targets`` (lift dz, carry dx, carry dy, lower |dz|), m;
     ``demos``/``splits``: the demonstrations and their step splits; ``rep``: the reproduction;
-    ``ctl``: anything with the controller's record ``reached_`` (dict) and ``fault`` (str).
+    ``ctl``: anything with the controller's record ``reached_`` (dict) and ``fault`` (str)
+    (and ``carry_capacity``: ``holdable_alone_kg`` and ``object_mass_kg``, NaN without it).
     Force MAE: the reproduced ``f_est`` against the mean demonstrated force at the same
     displacement from the step's start; ``force_mae_rel`` is the largest of lift and lower
     over the maximal support force (the larger of the two steps' peaks of the mean
@@ -215,6 +216,10 @@ def reproduction_metrics(config, demos, splits, rep: Recording, ctl, static_load
         "fault": ctl.fault,
     }  # fmt: skip
     out["reached_by_skill"] = reached_by_skill(out["step_end"])
+    # the check before the carry: the object mass the arm could hold alone (NaN: not checked)
+    cap = getattr(ctl, "carry_capacity", None)
+    out["holdable_alone_kg"] = float(getattr(cap, "holdable_", math.nan))
+    out["object_mass_kg"] = float(getattr(cap, "mass", math.nan))
     # force: reproduced f_est vs the mean demonstrated force at the same displacement (the
     # headline, eq 25 is a function of position); on normalised step time as well
     out.update(_force_mae(tg, demos, splits, rep, static_load))

@@ -19,7 +19,7 @@ from ...sim.people.cocarrier import CoCarrier, CoCarrierParams
 from ...sim.people.comanip_plan import ComanipTaskParams, TaskPlan, tool_motion_bounds
 from ...sim.people.demonstrator import Demonstrator, DemonstratorParams
 from ...sim.scene import ObjectConfig, Scene, SceneConfig
-from ...skills.comanip import ComanipController, ComanipModel, ControlParams, ReproductionParams
+from ...skills.comanip import ComanipController, ComanipModel, ReproductionParams
 from .config import ComanipConfig
 
 #: The arm is driven by joint speeds from the whole-body inverse kinematics: a joint held at
@@ -130,7 +130,7 @@ def reproduce(config: ComanipConfig, rig: _Rig, model: WmmModel, q0, skill: Coma
     _, co = _people(config, mass, share, task, follow=True, plan=TaskPlan.nominal(task),
                     release=True)  # fmt: skip
     sim = Simulation(rig.robot, [Contact("cocarrier", co, "object_far_end")])
-    ctl = ComanipController(model, ControlParams(), skill=skill,
+    ctl = ComanipController(model, config.control(), skill=skill,
                             reproduction=ReproductionParams(targets=config.targets))  # fmt: skip
     done_at = [math.inf]
 

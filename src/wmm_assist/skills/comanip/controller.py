@@ -36,11 +36,13 @@ from ...robot.model import N_V, WmmModel
 from ...robot.pinv import WeightedPinv, rim_speed_weights
 from ...robot.spec import ARM_VELOCITY_LIMITS
 from ...safety.comanip import RateLimiter
+from .capacity import CarryCapacity
 from .grip_loss import GRIP_MODES, WATCHED, GripLossReaction, GripLossReactionParams
 from .inputs import ComanipInputs
 from .model import ComanipModel
 from .params import ControlParams, ReproductionParams
 from .steps import STEPS
+from .vectors import cap_norm, norm
 
 _MODE_CODES = {"wait": 0.0, "lift": 1.0, "carry": 2.0, "lower": 3.0, "done": 4.0, "stop": -1.0,
                "grip_hold": 5.0, "grip_lower": 6.0, "grip_rest": 7.0}  # fmt: skip
@@ -141,13 +143,16 @@ class ComanipController:
             (np.full(4, model.spec.base.wheel_accel_limit), np.full(7, sp.joint_accel_max))
         )
         self.rate_limiter = RateLimiter(self.velocity_limits, alim)
-        self.inputs = ComanipInputs(sp)
+        self.inputs = ComanipInputs(sp, reproduction=skill is not None)
         self.grip = None
         weight = GRAVITY * skill.mass if skill is not None else math.nan
         if weight > 0.0 and -float(skill.static_load[2]) < weight:
             self.grip = GripLossReaction(grip_loss or GripLossReactionParams(), weight,
                                          max(-float(skill.static_load[2]), 0.0),
                                          self.params.position_gain)  # fmt: skip
+        self.carry_capacity = None  # the check before the carry
+        if skill is not None:
+            self.carry_capacity = CarryCapacity(model, sp.capacity, sp.torque.limits, skill.mass)
         self.reset()
 
     # -- life cycle ------------------------------------------------------------------------
@@ -202,6 +207,10 @@ class ComanipController:
             self.events.append(fault.as_event())
             return self._start_stop(state, fault.code, dt)
         if self._x_ref is None:
+            if (cap := self.carry_capacity and self.carry_capacity.check(t, q)) is not None:
+                self.events.append(cap.as_event())  # an object the arm cannot hold alone
+                if self.carry_capacity.refuses(cap):
+                    return self._start_stop(state, "capacity", dt)
             self._x_ref = x.copy()
             self._z_table = x[2]
             self._q0 = q[3:].copy()
@@ -225,9 +234,9 @@ class ComanipController:
             lin = self._demonstration(dt, x, force)
         else:
             lin = self._reproduce(dt, t, x, force)
-        lin = _cap_norm(lin, self.params.linear_speed_max)
+        lin = cap_norm(lin, self.params.linear_speed_max)
         omega = self.orientation.step(dt, state.tool_rot, state.tool_vel[3:])
-        self._sig["rot_err"] = _norm(self.orientation.error_)
+        self._sig["rot_err"] = norm(self.orientation.error_)
         xdot = np.concatenate((lin, omega))
         J = self.model.jacobian(q, "tool")
         v_n = self._null_velocity(q)
@@ -330,7 +339,7 @@ class ComanipController:
             v_ds = self._motion[mode].velocity(pos)
         except ParameterError:  # non-finite state: hold (the checks stop the robot next tick)
             v_ds = np.zeros_like(pos)
-        remaining = _norm(goal - pos) / _norm(goal)
+        remaining = norm(goal - pos) / norm(goal)
         if remaining > rp.reach_tolerance:  # finite-time arrival (ReproductionParams.min_speed)
             v_ds = with_min_speed(v_ds, rp.min_speed)
         v_nom = self._rate_limit(v_ds, dt)
@@ -370,7 +379,7 @@ class ComanipController:
     def _rate_limit(self, v: np.ndarray, dt: float) -> np.ndarray:
         """``v`` with its change since the last tick capped at ``accel_max dt`` (norm)."""
         prev = self._v_nom if self._v_nom.shape == v.shape else np.zeros_like(v)
-        dv = _cap_norm(v - prev, self.reproduction.accel_max * dt)
+        dv = cap_norm(v - prev, self.reproduction.accel_max * dt)
         self._v_nom = prev + dv
         return self._v_nom
 
@@ -407,14 +416,3 @@ class ComanipController:
             near = (qi - lo[i] < 0.05 and v < 0) or (hi[i] - qi < 0.05 and v > 0)
             v_n[4 + i] = 0.0 if near else v
         return np.array(v_n)
-
-
-def _norm(v: np.ndarray) -> float:
-    """``np.linalg.norm(v)`` by numpy's own formula for floats, ``sqrt(x . x)`` (the same value)."""
-    x = v.ravel(order="K")
-    return math.sqrt(x.dot(x)) if v.dtype.kind == "f" else float(np.linalg.norm(v))
-
-
-def _cap_norm(v: np.ndarray, cap: float) -> np.ndarray:
-    n = _norm(v)
-    return v * (cap / n) if n > cap else v

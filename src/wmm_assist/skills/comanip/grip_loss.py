@@ -32,6 +32,7 @@ from ...core.errors import ParameterError
 from ...core.validation import in_range, positive
 from ...safety.base import MonitorFault, Observation, parse_vector
 from ...safety.comanip import LoadGripLoss, LoadGripLossParams
+from .vectors import toward_zero
 
 GRIP_MODES = ("grip_hold", "grip_lower", "grip_rest")
 WATCHED = ("lift", "carry", "lower")  # the steps in which the object is carried together
@@ -168,7 +169,7 @@ class GripLossReaction:
         x = np.asarray(x, dtype=float)
         load = -float(f_z) if math.isfinite(float(f_z)) else math.nan
         if self.mode == "grip_hold":
-            self._v = _toward_zero(self._v, p.hold_decel * dt)
+            self._v = toward_zero(self._v, p.hold_decel * dt)
             if math.isnan(self._t0) and not self._v.any():
                 self._t0 = t
             if math.isfinite(load):
@@ -193,7 +194,7 @@ class GripLossReaction:
             if self._contact:
                 events.append((t, "comanip:grip_contact", self._contact))
         if self._contact:
-            self._v = _toward_zero(self._v, p.descent_accel * dt)
+            self._v = toward_zero(self._v, p.descent_accel * dt)
             if not self._v.any():
                 self.mode = "grip_rest"
                 self.released_t = t
@@ -222,9 +223,3 @@ class GripLossReaction:
         else:
             self._stall_since = math.nan
         return ""
-
-
-def _toward_zero(v: np.ndarray, step: float) -> np.ndarray:
-    """``v`` shortened by ``step`` in norm (direction kept), exactly zero at the end."""
-    n = float(np.linalg.norm(v))
-    return np.zeros(3) if n <= step else v * ((n - step) / n)

@@ -22,16 +22,18 @@ def _finite(val: np.ndarray) -> bool:
 
 
 class ComanipInputs:
-    """The monitors of one controller, built from its ``ControlParams.safety``."""
+    """The monitors of one controller, built from its ``ControlParams.safety``; ``reproduction``
+    picks the torque-saturation time of the robot's own task (``torque_reproduction``) over the
+    demonstrations' (``torque``)."""
 
-    def __init__(self, sp):
+    def __init__(self, sp, reproduction: bool = False):
         self.monitors = [
             SampleValidity(),
             SensorRange(sp.range),
             Staleness(sp.staleness),
             FrozenSignal(sp.frozen),
             ToolForceLimit(sp.tool_force),
-            TorqueSaturation(sp.torque),
+            TorqueSaturation(sp.torque_reproduction if reproduction else sp.torque),
         ]
         self._obs = Observation()
         self.reset()

@@ -12,6 +12,7 @@ from ...core.validation import finite_array, in_range, nonnegative, positive
 from ...safety.comanip import ToolForceParams, TorqueSaturationParams
 from ...safety.guard import AXIA80_RANGE
 from ...safety.input import FrozenSignalParams, SensorRangeParams, StalenessParams
+from .capacity import CarryCapacityParams
 
 
 @dataclass(frozen=True)
@@ -20,11 +21,14 @@ class ComanipSafetyParams:
     (Axia80, strict at the range: the paper's 1.6 m object drives the 20 N m torque channels
     into clipping in normal carries, so their flag is logged, not a stop), staleness (50 ms),
     frozen signal (50 ms), tool force (150 N, steps of 60 N), joint torque saturation (0.98 of
-    the limit while the joint fails to follow its command by 0.05 rad/s, for 8 s: the
-    simulated demonstrations stall a joint at its limit for up to 7.1 s and still succeed; on
-    hardware choose well below, e.g. 0.5 s) and the
+    the limit while the joint fails to follow its command by 0.05 rad/s: ``torque`` in
+    demonstrations, for 8 s, since the simulated demonstrators stall joint 1 or 2 at its limit
+    for up to about 6 s in demonstrations that succeed; ``torque_reproduction`` while the robot
+    drives the task, for 1 s, about three times the longest stall of the 40 tuning people's
+    reproductions, 0.35 s), the
     joint acceleration limit of the command (rad/s^2; the wheels use the base's
-    13.1 rad/s^2)."""
+    13.1 rad/s^2) and the check before a carry that the arm could hold the object alone
+    (``capacity``, :mod:`.capacity`; default: refuse a carry it could not)."""
 
     range: SensorRangeParams = field(
         default_factory=lambda: SensorRangeParams(AXIA80_RANGE, margin=1.0)
@@ -35,12 +39,17 @@ class ComanipSafetyParams:
     torque: TorqueSaturationParams = field(
         default_factory=lambda: TorqueSaturationParams(hold_time=8.0)
     )
+    torque_reproduction: TorqueSaturationParams = field(
+        default_factory=lambda: TorqueSaturationParams(hold_time=1.0)
+    )
     joint_accel_max: float = 20.0
+    capacity: CarryCapacityParams = field(default_factory=CarryCapacityParams)
 
     def __post_init__(self):
         kinds = {"range": SensorRangeParams, "staleness": StalenessParams,
                  "frozen": FrozenSignalParams, "tool_force": ToolForceParams,
-                 "torque": TorqueSaturationParams}  # fmt: skip
+                 "torque": TorqueSaturationParams, "torque_reproduction": TorqueSaturationParams,
+                 "capacity": CarryCapacityParams}  # fmt: skip
         for name, cls in kinds.items():
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(name, getattr(self, name), f"a {cls.__name__}")
