@@ -151,3 +151,33 @@ def test_phase_sync_reference_lead_picks_the_quadrature():
     assert abs(rates[90.0]) > 0.2
     with pytest.raises(ParameterError, match="reference_lead"):
         PhaseSyncParams(reference_lead=120.0)
+
+
+def test_the_estimate_does_not_wind_up_while_the_walker_is_held_back():
+    """Conditional integration: while the command sent falls short of the follower's output
+    (the acceleration limit holds the walker back) a push does not raise ``v_hat``; while the
+    walker was sent more than the output, a pull does not lower it; unknown (NaN) or within
+    ``windup_tol``: the plain integration."""
+    dt, f = 0.01, 30.0
+    held, free, plain = SpeedFollower(), SpeedFollower(), SpeedFollower()
+    for _ in range(50):
+        held.step(dt, f, sent=0.0)  # the walker did not move
+        free.step(dt, f, sent=free.v)  # it went exactly as asked
+        plain.step(dt, f)
+    k = FollowerParams().adapt_gain
+    one = dt * k * (f - FollowerParams().force_ref)
+    assert held.v_hat == pytest.approx(one)  # the first tick only (nothing sent yet to miss)
+    assert free.v_hat == pytest.approx(50 * one) and plain.v_hat == free.v_hat
+    ahead = SpeedFollower()
+    ahead.v_hat = 0.3
+    ahead.step(dt, 0.0, sent=0.0)
+    v0 = ahead.v_hat
+    for _ in range(20):
+        ahead.step(dt, -20.0, sent=ahead.v + 0.2)  # a pull while the walker ran ahead of it
+    assert ahead.v_hat == v0
+    off = SpeedFollower(FollowerParams(windup_tol=math.inf))
+    for _ in range(50):
+        off.step(dt, f, sent=0.0)
+    assert off.v_hat == pytest.approx(50 * one)
+    with pytest.raises(ParameterError, match="windup_tol"):
+        FollowerParams(windup_tol=0.0)

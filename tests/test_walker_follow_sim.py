@@ -87,3 +87,34 @@ def test_no_replayed_gait_ripple_against_a_stiff_arm():
     assert out[0.0][0] >= -10.0
     assert abs(out[0.0][1] - 1.0) < 0.15
     assert out[1.0][0] < -10.0  # the replayed ripple pulls
+
+
+def test_the_speed_estimate_does_not_wind_up_against_the_acceleration_limit():
+    """A stiff arm and a heavy, swinging support load (tuning seed 1000, person 243: 598 N/m,
+    40 +- 14 N, 0.22 m/s). Integrating the push while the acceleration limit holds the walker
+    back (``windup_tol=inf``) gives a limit cycle at about 1 Hz that pulls the person hard; the
+    default conditional integration does not (docs/equations.md, "The rate limit and the speed
+    estimate")."""
+    from wmm_assist.skills.walker import learn_user_profile
+    from wmm_assist.study.seeds import sim_seed
+
+    lab, cfg = WalkerLab(), DmpConfig()
+    person = load_prior().walker.person(1000, 243)
+    seed = sim_seed(1000, 243)  # the walker study's runs of this person
+    vac = cfg.learning_vac
+    demos = [_run(lab, person, lab.controller("learning", vac_params=vac), 15.0, seed + k)
+             for k in (1, 2, 3)]  # fmt: skip
+    model, profile = learn_from_recordings(demos, cfg.gait), learn_user_profile(demos)
+    out = {}
+    for tol in (cfg.options.follower.windup_tol, float("inf")):
+        opts = replace(cfg.options, follower=replace(cfg.options.follower, windup_tol=tol))
+        ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
+                              dmp_options=opts, profile=profile)  # fmt: skip
+        rec = _run(lab, person, ctrl, 25.0, seed + 100)
+        t, v = np.asarray(rec["t"]), np.asarray(rec["base_vx"])
+        f_min, speed = _pull_and_speed(rec, 2.0)
+        out[tol] = (f_min, speed / person.mean_speed, float(np.std(v[t >= 5.0])))
+    on, off = out[cfg.options.follower.windup_tol], out[float("inf")]
+    assert off[0] < -20.0 and off[2] > 0.13  # the limit cycle without the anti-windup
+    assert on[0] > off[0] + 10.0 and on[2] < off[2]
+    assert abs(on[1] - 1.0) < 0.15  # and the walker still walks at the person's speed

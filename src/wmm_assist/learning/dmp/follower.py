@@ -17,6 +17,15 @@ stride, and replayed against a stiff arm it pulls (docs/equations.md, "The gait 
 In steady walking the mean push settles at ``f_ref`` whatever the user's speed, and after a
 change of intent the estimate follows with the time constant ``1 / (k_i Upsilon_a)``.
 
+Anti-windup: the walker's command is rate limited downstream (the safety layer's acceleration
+limit). While the last command sent (``sent``, m/s) fell short of the follower's last output
+(capped at ``v_max``: at the speed cap the estimate still rises to it) by more than
+``windup_tol`` the estimate is not raised, and while it exceeded it, not lowered
+(conditional integration): otherwise the push that builds up while the walker accelerates at
+its limit winds ``v_hat`` up, the walker overshoots the user and pulls, and the cycle repeats
+(a limit cycle at about 1 Hz, seen with stiff arms and heavy support loads; docs/equations.md,
+"Walker loop stability (issue 15)").
+
 Stability: ``f -> v`` is ``Y_a(s) + k_i / s`` (a damper-mass admittance beside a pure mass
 ``1 / k_i``), positive real; with the delays, the holds and the population's arms and bodies the
 margins are those of :mod:`wmm_assist.skills.walker.stability` (tests: phase margin >= 45 deg
@@ -54,6 +63,8 @@ class FollowerParams:
     :mod:`wmm_assist.skills.walker.stability`).
     sync_lead : the phase synchronisation's reference lead for this path (deg, in [0, 90];
     :class:`~wmm_assist.learning.dmp.phase_sync.PhaseSyncParams` ``reference_lead``).
+    windup_tol : m/s (> 0; ``inf`` turns the anti-windup off): how far the command sent may
+    differ from the follower's output before the estimate stops integrating that way.
     """
 
     inertia: float = 2.0
@@ -69,6 +80,7 @@ class FollowerParams:
     yaw_inertia: float = 1.0
     yaw_damping: float = 6.0
     sync_lead: float = 45.0
+    windup_tol: float = 0.1
 
     def __post_init__(self):
         for name in ("inertia", "damping", "v_max", "lateral_inertia", "lateral_damping",
@@ -76,6 +88,8 @@ class FollowerParams:
             positive(name, getattr(self, name))
         for name in ("adapt_gain", "force_ref", "ripple_max", "ripple_gain"):
             nonnegative(name, getattr(self, name))
+        if not self.windup_tol > 0.0:
+            raise ParameterError("windup_tol", self.windup_tol, "a number > 0 (m/s; inf: off)")
         if not (0.0 <= self.sync_lead <= 90.0):
             raise ParameterError("sync_lead", self.sync_lead, "in [0, 90] deg")
         if not (self.yield_factor >= 1.0 and math.isfinite(self.yield_factor)):
@@ -122,9 +136,11 @@ class SpeedFollower:
             self.period = self._t_demo * self._rate_time / self._rate_sum
             self._rate_sum = self._rate_time = 0.0
 
-    def step(self, dt: float, f: float, ripple: float = 0.0, v_ave: float = math.nan) -> float:
+    def step(self, dt: float, f: float, ripple: float = 0.0, v_ave: float = math.nan,
+             sent: float = math.nan) -> float:  # fmt: skip
         """One tick: push ``f`` (N), the DMP's ripple ``ripple`` (m/s) at its learned speed
-        ``v_ave`` (m/s). Non-finite inputs count as no push and no ripple."""
+        ``v_ave`` (m/s), ``sent`` the forward command sent last tick (m/s; NaN: unknown, no
+        anti-windup). Non-finite inputs count as no push and no ripple."""
         if not (dt > 0.0 and math.isfinite(dt)):
             raise ParameterError("dt", dt, "a finite number > 0")
         p = self.params
@@ -135,8 +151,12 @@ class SpeedFollower:
             f = 0.0
         self.u = self._a * self.u + (1.0 - self._a) * f / p.damping
         k = p.adapt_gain * (p.yield_factor if f < 0.0 else 1.0)
-        vh = self.v_hat + dt * k * (f - p.force_ref)
-        self.v_hat = min(max(vh, 0.0), p.v_max)
+        step = dt * k * (f - p.force_ref)
+        # > 0: the walker was held below the last output, short of the speed cap (NaN: unknown)
+        short = min(self.v, p.v_max) - sent
+        if (short > p.windup_tol and step > 0.0) or (short < -p.windup_tol and step < 0.0):
+            step = 0.0  # conditional integration (module docstring)
+        self.v_hat = min(max(self.v_hat + step, 0.0), p.v_max)
         r = 0.0
         if p.ripple_gain > 0.0 and math.isfinite(ripple) and math.isfinite(v_ave) and v_ave > 0:
             r = p.ripple_gain * ripple * self.v_hat / v_ave

@@ -83,7 +83,7 @@ class DmpModeSteps:
         v_ave = dmp.model.m_dot_ave
         ripple = out.m_dot - v_ave if out.delta1 and math.isfinite(out.m_dot) else 0.0
         f = w[0] if (obs.hands_on and out.delta1) else 0.0
-        v = fol.step(dt, f, ripple, v_ave)
+        v = fol.step(dt, f, ripple, v_ave, self.safety.supervisor.limiter.prev[0])
         if out.delta1:
             fol.observe_clock(dt, 1.0 + out.sync_rate)
         if out.delta2:
