@@ -134,7 +134,7 @@ def _first_tick(model, skill, policy):
     ctl = ComanipController(model, ControlParams(safety=ComanipSafetyParams(capacity=cap)),
                             skill=skill)  # fmt: skip
     cmd = ctl.step(0.01, _state(model, 0.0))
-    events = [e for e in ctl.events if e[1] == "safety:capacity"]
+    events = [e for e in ctl.events if e[1] in ("safety:capacity", "comanip:capacity")]
     return ctl, cmd, events
 
 

@@ -168,7 +168,8 @@ def _check_walk(out: dict, ref: dict, walk: float) -> dict[str, float]:
     t, trips = np.asarray(s["t"]), np.asarray(s["wd_base_trips"])
     walking = (t >= GRIP) & (t <= GRIP + walk)
     assert trips[walking].min() == trips[walking].max()
-    # the walk itself: the same distance and speed within 5 %
+    # the walk itself: the same distance and speed within 5 % (unless load stopped it)
+    _skip_if_stopped_by_load([e[1] for e in out["log"].events])
     for k in ("distance", "speed_mean"):
         assert abs(rel[k]) <= 0.05, (k, rel[k])
     return rel
@@ -240,10 +241,15 @@ def _assert_walking(served, ctl_log: Path) -> None:
     t = np.asarray(served["t"])
     speed = float(np.asarray(served["base_vx"])[t >= t[-1] - 1.0].mean())
     if not speed > 0.05:
-        events = [e[1] for e in read_stream(ctl_log).events]
-        if "safety:stale" in events and "runtime:deadline_miss" in events:
-            pytest.skip("the controller stopped on stale data after a missed deadline (load)")
+        _skip_if_stopped_by_load([e[1] for e in read_stream(ctl_log).events])
     assert speed > 0.05, f"the walker is not walking: {speed:.3f} m/s"
+
+
+def _skip_if_stopped_by_load(events: list[str]) -> None:
+    """Skip (see :func:`_assert_walking`) when the controller's log shows a missed deadline and
+    a stale-data stop: the machine, not the code, stopped the walk."""
+    if "safety:stale" in events and "runtime:deadline_miss" in events:
+        pytest.skip("the controller stopped on stale data after a missed deadline (load)")
 
 
 def test_killing_the_controller_stops_the_served_robot(tmp_path, learned_gait_file, domain):

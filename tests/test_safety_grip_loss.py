@@ -150,7 +150,7 @@ def test_closed_loop_grip_loss_1kg_hold_then_lower_to_rest(lab):
     t_fault = _event_time(rec, "safety:grip_loss")
     assert RELEASE < t_fault <= RELEASE + 1.0  # detected within 1 s of the release
     assert ctl.fault == "grip_loss" and ctl.mode == "grip_rest"
-    assert math.isnan(_event_time(rec, "safety:capacity"))  # the arm could hold it alone
+    assert math.isnan(_event_time(rec, "comanip:capacity"))  # the arm could hold it alone
     t = np.asarray(rec["t"])
     mode = np.asarray(rec["ctrl_mode"])
     # the state machine is in the log: hold, lower, rest, in that order
@@ -176,7 +176,7 @@ def test_closed_loop_grip_loss_1kg_hold_then_lower_to_rest(lab):
 def test_closed_loop_grip_loss_5kg_detected_within_limits(lab):
     rec, ctl = reproduce_with_release(lab, 5.0)
     # the check before the carry said so on the first tick (the experiment's policy: warn)
-    assert _event_time(rec, "safety:capacity") == pytest.approx(float(rec["t"][0]), abs=0.02)
+    assert _event_time(rec, "comanip:capacity") == pytest.approx(float(rec["t"][0]), abs=0.02)
     assert ctl.carry_capacity.holdable_ < 2.0
     # the arm cannot hold 5 kg alone: the object falls, and the falling load's catch (about
     # 180 N) trips the tool-force limit before the support reads as let go (it reads as pressed

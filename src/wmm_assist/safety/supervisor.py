@@ -50,6 +50,7 @@ FAULT_CODES: dict[str, int] = {
             "torque_saturation",
             "no_sample",
             "dmp_emergency",
+            "capacity",
         )
     )
 }

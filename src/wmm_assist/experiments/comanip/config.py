@@ -64,7 +64,7 @@ class ComanipConfig:
         The reproduction's check that the arm could hold the bar alone (centre of mass
         ``object_length / 2`` past the tool point; :mod:`wmm_assist.skills.comanip.capacity`).
         "warn" (default here, unlike the controller's "refuse"): the paper's 3 and 5 kg carries
-        run, with the event ``safety:capacity`` in their log.
+        run, with the warning ``comanip:capacity`` in their log.
     seed : int
     """
 

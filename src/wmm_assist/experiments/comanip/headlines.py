@@ -64,7 +64,7 @@ def notes(notes: list[str], key: str, m: dict) -> None:
     hold, mass = m.get("holdable_alone_kg", math.nan), m.get("object_mass_kg", math.nan)
     if hold < mass:
         notes.append(f"{key}: the arm could not hold the object alone if the co-carrier let go "
-                     f"(it holds {hold:.2f} kg at the start pose; event safety:capacity, "
+                     f"(it holds {hold:.2f} kg at the start pose; event comanip:capacity, "
                      "docs/safety.md)")  # fmt: skip
     if m.get("fault"):
         notes.append(f"{key}: the reproduction stopped on a fault: {m['fault']}")

@@ -6,9 +6,10 @@ reproduction's first tick, at the start pose (along the task the null-space term
 raises the capacity: measured in the simulated lab, docs/safety.md): the largest mass the arm holds still alone there
 (:func:`~wmm_assist.robot.holding.holdable_mass`, within ``torque_fraction`` of the joints'
 torque limits, the rest kept for catching the object) against the skill's object mass. A
-heavier object is fault ``capacity`` (event ``safety:capacity``, with both masses): under
-``policy="refuse"`` the reproduction does not start (the controller's stop, nothing has moved);
-under ``"warn"`` it is logged and the carry goes on, relying on the co-carrier (the paper's 3 and
+heavier object is fault ``capacity``: under ``policy="refuse"`` the reproduction does not start
+(event ``safety:capacity`` with both masses; the controller's stop, nothing has moved); under
+``"warn"`` it is a warning, not a fault (event ``comanip:capacity``), and the carry goes on,
+relying on the co-carrier (the paper's 3 and
 5 kg carries of a 1 m bar: the simulated arm holds about 1.2 kg of it alone). An unknown mass
 (NaN) cannot be checked: logged under either policy.
 """
@@ -83,6 +84,13 @@ class CarryCapacity:
         return MonitorFault(self.code, self.name, t, Action.STOP,
                             f"object {self.mass:.2f} kg, the arm holds {self.holdable_:.2f} kg "
                             f"alone at this posture ({self.params.policy})")  # fmt: skip
+
+    def event(self, fault: MonitorFault) -> tuple[float, str, str]:
+        """The events-list entry of :meth:`check`'s ``fault``: a fault event when it refuses,
+        else the warning ``comanip:capacity``."""
+        if self.refuses(fault):
+            return fault.as_event()
+        return (fault.t, "comanip:capacity", f"{fault.monitor}: {fault.detail}")
 
     def refuses(self, fault: MonitorFault | None) -> bool:
         """Whether ``fault`` (of :meth:`check`) keeps the reproduction from starting."""

@@ -208,7 +208,7 @@ class ComanipController:
             return self._start_stop(state, fault.code, dt)
         if self._x_ref is None:
             if (cap := self.carry_capacity and self.carry_capacity.check(t, q)) is not None:
-                self.events.append(cap.as_event())  # an object the arm cannot hold alone
+                self.events.append(self.carry_capacity.event(cap))  # too heavy to hold alone
                 if self.carry_capacity.refuses(cap):
                     return self._start_stop(state, "capacity", dt)
             self._x_ref = x.copy()
