@@ -191,7 +191,7 @@ def test_closed_loop_grip_loss_5kg_detected_within_limits(lab):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured: the simulated arm cannot hold 5 kg on a 1 m "
-                   "object alone (the check before the carry: about 1.2 kg; "
+                   "object alone (the check before the carry: about 1.2 kg at this start; "
                    "test_carry_capacity.py); joint 2 reaches its 40 N m limit within 0.1 s of "
                    "the release and the object falls (docs/safety.md, NOT covered)")  # fmt: skip
 def test_closed_loop_grip_loss_5kg_object_not_dropped(lab):

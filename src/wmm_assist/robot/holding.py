@@ -7,8 +7,9 @@ of mass, ``J_c^T [0, 0, m g]`` (``J_c`` the arm's linear Jacobian at that point,
 must stay within the joints' torque limits. Both are linear in the object's mass ``m``, so the
 largest holdable mass is a closed form per joint (:func:`holdable_mass`).
 
-The object's centre of mass is given in the tool frame (m): for the simulated bar of length
-``L`` gripped at one end it is ``(0, 0, attachment.length + L / 2)`` (``sim.scene``).
+The object's centre of mass is given in the tool frame, from the tool point (site ``tool``),
+m: for the simulated bar of length ``L`` gripped at one end it is ``(0, 0, L / 2)``
+(``sim.scene`` fastens the bar at the tool point along the tool's z).
 """
 
 from __future__ import annotations

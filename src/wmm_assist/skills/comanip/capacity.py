@@ -3,15 +3,17 @@
 The grip-loss reaction (:mod:`.grip_loss`) holds the object and lowers it slowly, which only
 works when the arm can hold the whole weight. :class:`CarryCapacity` checks that once, on the
 reproduction's first tick, at the start pose (along the task the null-space term of eq 9 only
-raises the capacity: measured in the simulated lab, docs/safety.md): the largest mass the arm holds still alone there
-(:func:`~wmm_assist.robot.holding.holdable_mass`, within ``torque_fraction`` of the joints'
-torque limits, the rest kept for catching the object) against the skill's object mass. A
-heavier object is fault ``capacity``: under ``policy="refuse"`` the reproduction does not start
-(event ``safety:capacity`` with both masses; the controller's stop, nothing has moved); under
-``"warn"`` it is a warning, not a fault (event ``comanip:capacity``), and the carry goes on,
-relying on the co-carrier (the paper's 3 and
-5 kg carries of a 1 m bar: the simulated arm holds about 1.2 kg of it alone). An unknown mass
-(NaN) cannot be checked: logged under either policy.
+raises the capacity, as measured in the simulated lab: docs/safety.md): the largest mass the
+arm holds still alone there (:func:`~wmm_assist.robot.holding.holdable_mass`, within
+``torque_fraction`` of the joints' torque limits, the rest kept for catching the object)
+against the skill's object mass.
+
+A heavier object is fault ``capacity``. Under ``policy="refuse"`` the reproduction does not
+start (event ``safety:capacity`` with both masses; the controller's stop, nothing has moved).
+Under ``"warn"`` it is a warning, not a fault (event ``comanip:capacity``), and the carry goes
+on, relying on the co-carrier (the paper's 3 and 5 kg carries of a 1 m bar: the simulated arm
+holds about 1.2-1.6 kg of it alone, depending on the start pose). An unknown mass (NaN) cannot
+be checked: logged under either policy.
 """
 
 from __future__ import annotations
