@@ -90,10 +90,8 @@ def _controller(task: str, model_path: Path) -> tuple[Any, Any, str]:
     if not isinstance(model, ComanipModel):
         raise ParameterError("--model", str(model_path), "a co-manipulation model")
     wmm = WmmModel(end_effector="attachment")
-    from dataclasses import replace
-
     # on a robot, the check before the carry refuses an object the arm could not hold alone
-    cfg = replace(ComanipConfig(), capacity_policy="refuse")
+    cfg = ComanipConfig(capacity_policy="refuse")
     ctrl = ComanipController(
         wmm, cfg.control(), skill=model, reproduction=ReproductionParams(targets=cfg.targets)
     )

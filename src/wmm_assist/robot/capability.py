@@ -30,6 +30,7 @@ import numpy as np
 
 from ..core.errors import ParameterError
 from ..core.validation import finite_array, in_range, nonnegative, positive
+from .holding import point_load_torques
 from .model import N_Q, WmmModel
 from .spec import ARM_JOINT_NAMES
 
@@ -340,13 +341,9 @@ def payload_torques(model: WmmModel, q, mass: float) -> np.ndarray:
     Equals ``gravity_torques(q, mass) - gravity_torques(q, 0)`` up to the model's 1e-6 kg
     placeholder mass of the empty payload body.
     """
-    m_kg = nonnegative("mass", mass)
     model._load(q)
-    mm, d = model.mj_model, model.mj_data
-    bid = mm.body("payload").id
-    jp = np.zeros((3, mm.nv))
-    mujoco.mj_jac(mm, d, jp, None, d.xipos[bid], bid)
-    return jp[2, model.arm_dof] * (m_kg * -float(mm.opt.gravity[2]))
+    bid = model.mj_model.body("payload").id
+    return point_load_torques(model, model.mj_data.xipos[bid], bid, mass)
 
 
 _MOVED_TO_NULLSPACE = (

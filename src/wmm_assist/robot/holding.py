@@ -27,14 +27,19 @@ from .model import WmmModel
 def object_torques(model: WmmModel, q, mass: float, com_tool) -> np.ndarray:
     """Arm joint torques (7,) N m that hold ``mass`` kg whose centre of mass is at ``com_tool``
     (3,) m in the tool frame still at ``q`` (10,): ``J_c^T [0, 0, m g]``."""
-    m_kg = nonnegative("mass", mass)
     c = finite_array("com_tool", com_tool, (3,))
     pos, rot = model.fk(q, "tool")
-    point = pos + rot @ c
-    mm, d = model.mj_model, model.mj_data
-    bid = mm.site_bodyid[mm.site("tool").id]
+    mm = model.mj_model
+    return point_load_torques(model, pos + rot @ c, mm.site_bodyid[mm.site("tool").id], mass)
+
+
+def point_load_torques(model: WmmModel, point, body_id: int, mass: float) -> np.ndarray:
+    """``J_p^T [0, 0, m g]`` (7,) N m for a ``mass`` kg at the world ``point`` (3,) fixed to
+    body ``body_id``, at the configuration last loaded into ``model``."""
+    m_kg = nonnegative("mass", mass)
+    mm = model.mj_model
     jp = np.zeros((3, mm.nv))
-    mujoco.mj_jac(mm, d, jp, None, point, bid)
+    mujoco.mj_jac(mm, model.mj_data, jp, None, np.asarray(point, dtype=float), body_id)
     return jp[2, model.arm_dof] * (m_kg * -float(mm.opt.gravity[2]))
 
 
