@@ -14,7 +14,21 @@ GEN3_HOME = (0.0, 0.26179939, 3.14159265, -2.26892803, 0.0, 0.95993109, 1.570796
 #: stands, bar horizontal along y, sensor z pointing back toward the user (paper Fig 5a).
 WALKER_TOOL_POS = (-0.45, 0.0, 0.95)
 WALKER_TOOL_ROT = ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0), (-1.0, 0.0, 0.0))
+#: Of the arm's self-motion through that pose, the posture that bears the largest lean on the
+#: handle (:func:`wmm_assist.robot.support.most_supportive_posture`: 73.8 N straight down at the
+#: bar centre within the torque limits, rad; since 0.8.0). Continuous joints wrapped to (-pi, pi].
 WALKER_ARM_Q = (
+    -2.10924684,
+    0.65596368,
+    1.39772213,
+    -1.72746946,
+    -0.90563413,
+    0.77074546,
+    -1.59936568,
+)
+#: The walker posture of 0.1.0-0.7.0 (an IK solution from the Gen3 home): the same handle pose,
+#: 47.1 N of support, less than the population's heaviest leaners put on it (docs/equations.md).
+WALKER_ARM_Q_IK = (
     2.5647047739,
     0.08683904,
     3.7823136972,

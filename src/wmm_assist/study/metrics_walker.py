@@ -134,6 +134,15 @@ def drift_after(t, x, y, t_release: float) -> float:
     return float(np.max(np.hypot(x[after] - x0, y[after] - y0)))
 
 
+def handle_drop(z) -> float:
+    """How far (m) the handle sank below its height at the first sample (>= 0; the arm giving
+    way under the user's lean, :mod:`wmm_assist.robot.support`); NaN without samples."""
+    z = np.asarray(z, dtype=float)
+    if z.size == 0 or not np.isfinite(z[0]):
+        return math.nan
+    return float(max(z[0] - np.nanmin(z), 0.0))
+
+
 def rising_edges(flag, t=None, t_from: float = -math.inf, t_to: float = math.inf) -> int:
     """Number of False -> True transitions of ``flag`` inside ``[t_from, t_to]`` (a flag
     already True at the window's start does not count)."""

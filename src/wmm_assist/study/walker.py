@@ -18,10 +18,9 @@ Scenarios (one results row each; times in s from the run's start):
 - ``vac_walk`` / ``dmp_walk``: ``walk_duration`` with the VAC alone / the DMP on the VAC, same
   seed; effort over ``[settle_time, walk_duration]`` (equal time) -> ``force_reduction``,
   ``power_peak_reduction``, ``work_reduction``, ``pull_work_fraction``, ``pull_min_N``,
-  ``false_stops_per_gait`` (the DMP's emergency latch or the safety guard stopping while
-  nothing warrants it, over the whole walk), ``stopped_fraction`` (of the time);
-  every walk after the learning runs with the fall thresholds set from the person's learning
-  walks (:func:`~wmm_assist.skills.walker.learn_user_profile`), as a real robot would;
+  ``false_stops_per_gait`` (stops nothing warrants, whole walk), ``stopped_fraction``,
+  ``handle_drop_m`` (the arm giving way under the lean); every later walk uses the fall
+  thresholds set from the person's learning walks (``learn_user_profile``), as a robot would;
 - ``speed_change``: DMP, the intent changes by ``+-speed_change`` (sign by person) at
   ``change_time`` -> ``speed_tracking_error`` from the 4th gait after the change;
 - ``pause_restart``: DMP, ``stop`` at ``pause_time``, ``go`` ``pause_length`` later ->
@@ -133,7 +132,7 @@ UNITS = {
     "pull_min_N": "N", "vac_pull_min_N": "N", "speed_change_pull_min_N": "N", "reaction_time_s": "s", "reaction_from_onset_s": "s",
     "drift_after_release_m": "m", "loop_phase_margin_deg": "deg", "turn_yaw_error_deg": "deg",
     "turn_force_peak_N": "N", "pause_creep_m": "m", "restart_delay_s": "s",
-    "distance_m": "m", "speed_mean_mps": "m/s", "force_mean_abs_N": "N", "vac_distance_m": "m",
+    "distance_m": "m", "speed_mean_mps": "m/s", "force_mean_abs_N": "N", "vac_distance_m": "m", "handle_drop_m": "m", "vac_handle_drop_m": "m",
     "vac_force_mean_abs_N": "N", "vac_power_peak_abs_W": "W", "vac_work_positive_J": "J",
     "power_peak_abs_W": "W", "work_positive_J": "J", "gait_period_s": "s",
 }  # fmt: skip
@@ -336,6 +335,7 @@ def _walk_row(rec, terms: dict, person, t0: float) -> dict[str, float]:
         "speed_mean_mps": float(speed),
         "speed_ratio": float(speed / intended) if intended > 0 else math.nan,
         "stopped_fraction": float(np.mean(_stop_flag(rec)[keep])),
+        "handle_drop_m": mw.handle_drop(rec["tool_z"]),
     }
 
 
