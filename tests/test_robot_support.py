@@ -99,3 +99,38 @@ def test_bad_search_settings_name_the_parameter(model):
         next(self_motion(model, q0, n_steps=0))
     with pytest.raises(ParameterError, match="q0"):
         most_supportive_posture(model, np.full(10, np.nan), LIMITS)
+
+
+@pytest.mark.parametrize(("arm_q", "warned"), [(presets.WALKER_ARM_Q, False),
+                                               (presets.WALKER_ARM_Q_IK, True)])  # fmt: skip
+def test_the_walker_controller_warns_when_the_users_lean_exceeds_the_support(model, arm_q, warned):
+    from wmm_assist.core.types import RobotState, WrenchSample
+    from wmm_assist.safety.falls import UserProfile
+    from wmm_assist.skills.walker import WalkerController
+
+    q = presets.q_full(arm_q)
+    pos, rot = model.fk(q)
+    w = np.array([5.0, 0.0, -40.0, 0.0, 0.0, 0.0])
+    heavy = UserProfile(push_p99=20.0, load_p99=55.0, load_mean=40.0)
+    ctrl = WalkerController("vac", profile=heavy)
+    ctrl.reset()
+    for k in range(3):
+        ctrl.step(0.01, RobotState(
+            t=0.01 * k, q=q, q_dot=np.zeros(10), wheel_rates=np.zeros(4), arm_torque=np.zeros(7),
+            wrench=WrenchSample(0.01 * k, w), wrench_world=w, sensor_rot=np.eye(3),
+            tool_pos=pos, tool_rot=rot, tool_vel=np.zeros(6),
+        ))  # fmt: skip
+    assert ctrl.support_capacity_N == pytest.approx(support_capacity(model, q, LIMITS))
+    events = [e for e in ctrl.events if e[1] == "walker:support"]
+    assert len(events) == (1 if warned else 0)  # once, at the first good state
+    if warned:
+        assert "55.0 N" in events[0][2] and "47.1 N" in events[0][2]
+    # a light leaner is never warned, whatever the posture
+    light = WalkerController("vac", profile=UserProfile(load_p99=15.0, load_mean=10.0))
+    light.reset()
+    light.step(0.01, RobotState(
+        t=0.0, q=q, q_dot=np.zeros(10), wheel_rates=np.zeros(4), arm_torque=np.zeros(7),
+        wrench=WrenchSample(0.0, w), wrench_world=w, sensor_rot=np.eye(3), tool_pos=pos,
+        tool_rot=rot, tool_vel=np.zeros(6),
+    ))  # fmt: skip
+    assert not [e for e in light.events if e[1] == "walker:support"]

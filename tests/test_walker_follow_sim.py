@@ -12,6 +12,7 @@ import pytest
 from wmm_assist.backends.sim.runner import Contact, Simulation
 from wmm_assist.experiments.walker_dmp.config import DmpConfig
 from wmm_assist.experiments.walker_lab import WalkerLab
+from wmm_assist.robot import presets
 from wmm_assist.sim.people.prior import load_prior
 from wmm_assist.sim.people.walking_person import WalkingPerson
 from wmm_assist.skills.walker import learn_from_recordings
@@ -23,6 +24,14 @@ def _run(lab, person, ctrl, duration, seed, timeline=()):
     body = WalkingPerson(person, timeline)
     sim = Simulation(lab.robot, [Contact("user", body, "tool", ("handle_left", "handle_right"))])
     return sim.run(ctrl, duration, lab.q0, seed=seed)
+
+
+def _lab(arm_q=presets.WALKER_ARM_Q):
+    """The walker lab with the arm at ``arm_q`` (the 0.7.0 posture, ``WALKER_ARM_Q_IK``, gives
+    way under a heavy lean: the mechanisms below were seen, and are shown, there)."""
+    lab = WalkerLab()
+    lab.q0 = presets.q_full(arm_q)
+    return lab
 
 
 def _learned(lab, cfg, person):
@@ -66,12 +75,19 @@ def test_follow_walker_does_not_pull_a_user_slower_than_the_learned_gait():
 
 def test_no_replayed_gait_ripple_against_a_stiff_arm():
     """A heavy leaner with a stiff arm (tuning seed 1000, person 147: 0.32 m/s with a 0.23 m/s
-    stride swing, k = 659 N/m, 40 N support load). The ripple learned from the VAC-driven
-    demonstrations lags the person's stride; replayed (``ripple_gain=1``) it tows them below
-    -10 N. The default follower (no ripple) does not pull below -10 N and still walks at the
-    person's speed (docs/equations.md, "The gait ripple")."""
-    lab, cfg = WalkerLab(), DmpConfig()
+    stride swing, k = 659 N/m, 40 N support load). At the 0.7.0 arm posture (the handle gives
+    way under the lean) the ripple learned from the VAC-driven demonstrations lags the person's
+    stride; replayed (``ripple_gain=1``) it tows them below -10 N. The default follower (no
+    ripple) does not pull below -10 N and still walks at the person's speed there, and at the
+    walker posture (docs/equations.md, "The gait ripple", "The walker posture")."""
+    cfg = DmpConfig()
     person = load_prior().walker.person(1000, 147)
+    lab = _lab()
+    ctrl = lab.controller("dmp", vac_params=cfg.vac, model=_learned(lab, cfg, person),
+                          dmp_params=cfg.dmp, dmp_options=cfg.options)  # fmt: skip
+    f_min, speed = _pull_and_speed(_run(lab, person, ctrl, 25.0, 7), 2.0)
+    assert f_min >= -10.0 and abs(speed / person.mean_speed - 1.0) < 0.15
+    lab = _lab(presets.WALKER_ARM_Q_IK)
     model = _learned(lab, cfg, person)
     out = {}
     for gain in (0.0, 1.0):
@@ -91,30 +107,36 @@ def test_no_replayed_gait_ripple_against_a_stiff_arm():
 
 def test_the_speed_estimate_does_not_wind_up_against_the_acceleration_limit():
     """A stiff arm and a heavy, swinging support load (tuning seed 1000, person 243: 598 N/m,
-    40 +- 14 N, 0.22 m/s). Integrating the push while the acceleration limit holds the walker
-    back (``windup_tol=inf``) gives a limit cycle at about 1 Hz that pulls the person hard; the
+    40 +- 14 N, 0.22 m/s). At the 0.7.0 arm posture (the handle gives way under the lean),
+    integrating the push while the acceleration limit holds the walker back
+    (``windup_tol=inf``) gives a limit cycle at about 1 Hz that pulls the person hard; the
     default conditional integration does not (docs/equations.md, "The rate limit and the speed
-    estimate")."""
+    estimate"). At the walker posture the handle holds and neither pulls below -10 N."""
     from wmm_assist.skills.walker import learn_user_profile
     from wmm_assist.study.seeds import sim_seed
 
-    lab, cfg = WalkerLab(), DmpConfig()
+    cfg = DmpConfig()
     person = load_prior().walker.person(1000, 243)
     seed = sim_seed(1000, 243)  # the walker study's runs of this person
     vac = cfg.learning_vac
-    demos = [_run(lab, person, lab.controller("learning", vac_params=vac), 15.0, seed + k)
-             for k in (1, 2, 3)]  # fmt: skip
-    model, profile = learn_from_recordings(demos, cfg.gait), learn_user_profile(demos)
     out = {}
+    for arm_q in (presets.WALKER_ARM_Q_IK, presets.WALKER_ARM_Q):
+        lab = _lab(arm_q)
+        demos = [_run(lab, person, lab.controller("learning", vac_params=vac), 15.0, seed + k)
+                 for k in (1, 2, 3)]  # fmt: skip
+        model, profile = learn_from_recordings(demos, cfg.gait), learn_user_profile(demos)
+        for tol in (cfg.options.follower.windup_tol, float("inf")):
+            opts = replace(cfg.options, follower=replace(cfg.options.follower, windup_tol=tol))
+            ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
+                                  dmp_options=opts, profile=profile)  # fmt: skip
+            rec = _run(lab, person, ctrl, 25.0, seed + 100)
+            t, v = np.asarray(rec["t"]), np.asarray(rec["base_vx"])
+            f_min, speed = _pull_and_speed(rec, 2.0)
+            out[arm_q, tol] = (f_min, speed / person.mean_speed, float(np.std(v[t >= 5.0])))
     for tol in (cfg.options.follower.windup_tol, float("inf")):
-        opts = replace(cfg.options, follower=replace(cfg.options.follower, windup_tol=tol))
-        ctrl = lab.controller("dmp", vac_params=cfg.vac, model=model, dmp_params=cfg.dmp,
-                              dmp_options=opts, profile=profile)  # fmt: skip
-        rec = _run(lab, person, ctrl, 25.0, seed + 100)
-        t, v = np.asarray(rec["t"]), np.asarray(rec["base_vx"])
-        f_min, speed = _pull_and_speed(rec, 2.0)
-        out[tol] = (f_min, speed / person.mean_speed, float(np.std(v[t >= 5.0])))
-    on, off = out[cfg.options.follower.windup_tol], out[float("inf")]
+        assert out[presets.WALKER_ARM_Q, tol][0] >= -10.0  # the handle holds: no limit cycle
+    old = presets.WALKER_ARM_Q_IK
+    on, off = out[old, cfg.options.follower.windup_tol], out[old, float("inf")]
     assert off[0] < -20.0 and off[2] > 0.13  # the limit cycle without the anti-windup
     assert on[0] > off[0] + 10.0 and on[2] < off[2]
     assert abs(on[1] - 1.0) < 0.15  # and the walker still walks at the person's speed

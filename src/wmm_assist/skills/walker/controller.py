@@ -52,6 +52,7 @@ from ...learning.dmp.follower import SpeedFollower
 from ...learning.dmp.gait_model import GaitModel
 from ...robot.base_ik import BaseOnlyIK
 from ...robot.model import WmmModel
+from ...robot.support import support_capacity
 from ...safety.falls import UserProfile
 from ...safety.limits import EMERGENCY_DECEL
 from ...safety.supervisor import FAULT_CODES
@@ -181,6 +182,8 @@ class WalkerController(DmpModeSteps):
         self._dmp_anchor = True
         self._seen_sample = False
         self._origin: tuple[float, float, float] | None = None
+        #: the downward lean (N) the arm bears at the first good posture (NaN before it)
+        self.support_capacity_N = math.nan
         self._last_mode = 0.0
         self._last_delta2 = 0
         self._last_delta1 = 0
@@ -287,8 +290,22 @@ class WalkerController(DmpModeSteps):
         if ok:
             if self._origin is None:
                 self._origin = (float(q[0]), float(q[1]), float(q[2]))
+                self._check_support(t, q)
             self._q_good = q
         return t, q, ok
+
+    def _check_support(self, t: float, q) -> None:
+        """Once, at the first good state: the lean the arm bears at this posture
+        (:attr:`support_capacity_N`, :func:`~wmm_assist.robot.support.support_capacity`); an event
+        ``walker:support`` if the user's normal lean (their profile's 99th percentile) is more."""
+        m = self.robot_model
+        self.support_capacity_N = support_capacity(m, q, m.torque_limits)
+        profile = self.safety.profile
+        if profile is not None and profile.load_p99 > self.support_capacity_N:
+            self.events.append((t, "walker:support", (
+                f"the user's normal lean ({profile.load_p99:.1f} N, 99th percentile) is more than "
+                f"the arm bears at this posture ({self.support_capacity_N:.1f} N): the handle "
+                "will give way; use presets.WALKER_ARM_Q (robot/support.py)")))  # fmt: skip
 
     def _base_wrench(self, state, q, ok_q):
         """The walker wrench ``(f_x, f_y, f_z, tau_z)`` in the base frame, as far as it can be
