@@ -161,6 +161,9 @@ def _check_walk(out: dict, ref: dict, walk: float) -> dict[str, float]:
     )
     # the tare removed the served sensor's bias (within its noise and the model's masses)
     np.testing.assert_allclose(out["tare"]["bias"], [0, 0, BIAS_FZ, 0, 0, 0], atol=0.1)
+    # the lean the served arm bears at its measured posture, said before the walk
+    line = next(x for x in out["robot_err"].splitlines() if x.startswith("walker: the arm bears"))
+    assert float(line.split()[4]) == pytest.approx(73.8, abs=0.5), line
     # the controller sent every tick and nothing failed
     assert rt["faults"] == {} and rt["reason"] == "duration"
     # no watchdog trip while the user walked: the commands kept coming

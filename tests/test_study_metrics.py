@@ -91,6 +91,17 @@ def test_drift_after_release():
     assert mw.drift_after(t, x, y, 2.0) == pytest.approx(0.1, abs=1e-9)
 
 
+@given(st.floats(0.8, 1.2), st.floats(0.0, 0.3), st.floats(0.5, 5.0))
+@settings(max_examples=30, deadline=None)
+def test_handle_drop_is_the_sag_below_the_start(z0, sag, rise):
+    t = _t(4.0)
+    z = z0 - sag * np.sin(np.pi * t / 4.0) ** 2  # sinks by sag at 2 s, back at 4 s
+    assert mw.handle_drop(z) == pytest.approx(sag, abs=1e-6)
+    # a handle that only rises above its start has not dropped (two-sided: never negative)
+    assert mw.handle_drop(z0 + rise * t) == 0.0
+    assert math.isnan(mw.handle_drop([])) and math.isnan(mw.handle_drop([np.nan, 1.0]))
+
+
 def test_rising_edges_and_false_stops():
     flag = np.array([1, 1, 0, 1, 1, 0, 0, 1, 0, 1], dtype=bool)
     assert mw.rising_edges(flag) == 3

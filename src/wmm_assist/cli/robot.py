@@ -182,6 +182,8 @@ def run_robot(
         result = tare(robot, tp, end_effector=ee, wait=robot.wait_for_tick if sim_time else None)
         _write_json(out / "tare.json", result.as_dict())
         _say(result.summary())
+        if task == "walker":
+            _say_support(wmm, robot.read().q)
         stop_when = None
         if distance is not None:
             d = float(distance)
@@ -204,6 +206,20 @@ def run_robot(
 
 def _say(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
+
+
+def _say_support(wmm, q) -> None:
+    """One line: the lean (N) the arm bears at its measured posture (robot/support.py)."""
+    from ..robot.presets import WALKER_ARM_Q, q_full
+    from ..robot.support import support_capacity
+
+    try:
+        cap = support_capacity(wmm, q, wmm.torque_limits)
+    except ParameterError:
+        return  # no valid arm state yet: the controller's own checks stop the robot
+    best = support_capacity(wmm, q_full(WALKER_ARM_Q), wmm.torque_limits)
+    _say(f"walker: the arm bears {cap:.1f} N of lean on the handle at this posture "
+         f"(presets.WALKER_ARM_Q: {best:.1f} N; docs/hardware.md)")  # fmt: skip
 
 
 def _write_json(path: Path, obj: Any) -> None:

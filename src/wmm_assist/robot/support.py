@@ -4,7 +4,7 @@ A walker user leans on the handle: a downward force ``f_z`` (N) at the handle-ba
 (site ``tool``). The arm holds it still only while every joint torque, its own gravity plus
 ``J^T [0, 0, f_z]`` (:func:`~.holding.point_load_torques`), stays within its limit; beyond it
 the joint at its limit gives way, the handle sinks and moves (with the 0.7.0 posture and a
-40 N lean, 23 cm down in two seconds, pulling the user's hands forward as it goes).
+38 +- 15 N lean, 23 cm down over a few strides, pulling the user's hands forward as it goes).
 
 :func:`support_capacity` is that largest load, a closed form (:func:`~.holding.holdable_mass`
 with the load at the tool point). The 7-joint arm reaches the handle's pose along a one-parameter
