@@ -299,7 +299,10 @@ class WalkerController(DmpModeSteps):
         (:attr:`support_capacity_N`, :func:`~wmm_assist.robot.support.support_capacity`); an event
         ``walker:support`` if the user's normal lean (their profile's 99th percentile) is more."""
         m = self.robot_model
-        self.support_capacity_N = support_capacity(m, q, m.torque_limits)
+        try:
+            self.support_capacity_N = support_capacity(m, q, m.torque_limits)
+        except ParameterError:  # a tick never raises; the safety layer judges the state
+            return
         profile = self.safety.profile
         if profile is not None and profile.load_p99 > self.support_capacity_N:
             self.events.append((t, "walker:support", (
