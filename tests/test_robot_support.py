@@ -46,8 +46,9 @@ def test_at_the_capacity_one_joint_reaches_its_limit_in_the_simulator(model, arm
     cap = support_capacity(model, q, LIMITS)
     ratio = np.abs(_scene_torques(q, cap)) / LIMITS
     assert ratio.max() == pytest.approx(1.0, abs=1e-3)
-    assert np.abs(_scene_torques(q, 0.98 * cap)).max() < np.max(LIMITS)
-    assert np.all(np.abs(_scene_torques(q, 0.98 * cap)) <= LIMITS)
+    below = np.abs(_scene_torques(q, 0.98 * cap))
+    assert below.max() < np.max(LIMITS)
+    assert np.all(below <= LIMITS)
 
 
 def test_the_self_motion_keeps_the_handle_pose(model):
@@ -101,10 +102,19 @@ def test_bad_search_settings_name_the_parameter(model):
         most_supportive_posture(model, np.full(10, np.nan), LIMITS)
 
 
+def _state(t, q, w, pos, rot):
+    from wmm_assist.core.types import RobotState, WrenchSample
+
+    return RobotState(
+        t=t, q=q, q_dot=np.zeros(10), wheel_rates=np.zeros(4), arm_torque=np.zeros(7),
+        wrench=WrenchSample(t, w), wrench_world=w, sensor_rot=np.eye(3), tool_pos=pos,
+        tool_rot=rot, tool_vel=np.zeros(6),
+    )  # fmt: skip
+
+
 @pytest.mark.parametrize(("arm_q", "warned"), [(presets.WALKER_ARM_Q, False),
                                                (presets.WALKER_ARM_Q_IK, True)])  # fmt: skip
 def test_the_walker_controller_warns_when_the_users_lean_exceeds_the_support(model, arm_q, warned):
-    from wmm_assist.core.types import RobotState, WrenchSample
     from wmm_assist.safety.falls import UserProfile
     from wmm_assist.skills.walker import WalkerController
 
@@ -115,11 +125,7 @@ def test_the_walker_controller_warns_when_the_users_lean_exceeds_the_support(mod
     ctrl = WalkerController("vac", profile=heavy)
     ctrl.reset()
     for k in range(3):
-        ctrl.step(0.01, RobotState(
-            t=0.01 * k, q=q, q_dot=np.zeros(10), wheel_rates=np.zeros(4), arm_torque=np.zeros(7),
-            wrench=WrenchSample(0.01 * k, w), wrench_world=w, sensor_rot=np.eye(3),
-            tool_pos=pos, tool_rot=rot, tool_vel=np.zeros(6),
-        ))  # fmt: skip
+        ctrl.step(0.01, _state(0.01 * k, q, w, pos, rot))
     assert ctrl.support_capacity_N == pytest.approx(support_capacity(model, q, LIMITS))
     events = [e for e in ctrl.events if e[1] == "walker:support"]
     assert len(events) == (1 if warned else 0)  # once, at the first good state
@@ -128,9 +134,5 @@ def test_the_walker_controller_warns_when_the_users_lean_exceeds_the_support(mod
     # a light leaner is never warned, whatever the posture
     light = WalkerController("vac", profile=UserProfile(load_p99=15.0, load_mean=10.0))
     light.reset()
-    light.step(0.01, RobotState(
-        t=0.0, q=q, q_dot=np.zeros(10), wheel_rates=np.zeros(4), arm_torque=np.zeros(7),
-        wrench=WrenchSample(0.0, w), wrench_world=w, sensor_rot=np.eye(3), tool_pos=pos,
-        tool_rot=rot, tool_vel=np.zeros(6),
-    ))  # fmt: skip
+    light.step(0.01, _state(0.0, q, w, pos, rot))
     assert not [e for e in light.events if e[1] == "walker:support"]
