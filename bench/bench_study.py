@@ -5,7 +5,13 @@
   ``WMM_BENCH_STUDY_PEOPLE`` people (default 8). Goal: >= 100 (1000 people in 10 minutes).
 - ``study_ray_scaling`` (unit "p/m"): people per minute on a local Ray cluster of 2 CPUs; the
   peer is the same on 1 CPU, so ``ratio`` is the scaling 2 workers vs 1 (goal >= 1.8). Each
-  cluster is started, warmed up (each worker builds its lab once) and only then timed.
+  cluster is started, warmed up (two people per worker) and only then timed.
+- ``study_physics_ceiling`` (unit "p/m"): the people per minute this machine's cores could reach
+  if the people, the controllers, the recording and the metrics cost nothing: every core stepping
+  only MuJoCo, for as long as ``mj_step`` takes in a real person's run (every scenario, timed
+  inside ``run_person``). The peer is the whole per-person loop of the same runs on the same
+  cores, so ``ratio`` is how far the Python around the physics sits below that ceiling. A goal
+  above the ceiling cannot be met at this physics timestep whatever the Python costs.
 
 Seeds: 3000 (neither the evaluation seed nor a tuning seed; speed does not depend on it much).
 """
@@ -44,16 +50,71 @@ def _ray_rate(cpus: int) -> list[float]:
     ray_init_local(num_cpus=cpus)
     try:
         with tempfile.TemporaryDirectory(prefix="wmm_bench_warm_") as tmp:
-            # warm-up: one person per worker, so every worker process has built its lab
-            run_study("walker", cpus, SEED + 1, Path(tmp) / "w", backend="ray", progress=False,
-                      report=False)  # fmt: skip
+            # warm-up: two people per worker, so every worker process has built its lab and
+            # settled (with one each, the first timed people ran about 2 s slower)
+            run_study("walker", 2 * cpus, SEED + 1, Path(tmp) / "w", backend="ray",
+                      progress=False, report=False)  # fmt: skip
         return [_rate("ray", PEOPLE, None)]
     finally:
         ray.shutdown()
 
 
+_CEILING_PEOPLE = 4
+
+
+def _physics_seconds() -> tuple[list[float], list[float]]:
+    """Per person (``_CEILING_PEOPLE`` of them, in this process): the seconds spent in
+    ``mujoco.mj_step`` and the seconds of the whole ``run_person``."""
+    import mujoco
+
+    from wmm_assist.study.worker import run_person
+
+    run_person("walker", {}, SEED + 1, 0)  # the lab is built before anything is timed
+    step, spent = mujoco.mj_step, [0.0]
+
+    def timed_step(*args, **kwargs):
+        t0 = time.perf_counter()
+        step(*args, **kwargs)
+        spent[0] += time.perf_counter() - t0
+
+    physics, whole = [], []
+    mujoco.mj_step = timed_step
+    try:
+        for p in range(_CEILING_PEOPLE):
+            spent[0] = 0.0
+            whole.append(run_person("walker", {}, SEED, p).seconds)
+            physics.append(spent[0])
+    finally:
+        mujoco.mj_step = step
+    return physics, whole
+
+
+def _ceiling_cases() -> list[Case]:
+    from wmm_assist.study.backends import default_workers
+
+    cores = default_workers()
+    cache: dict[str, tuple[list[float], list[float]]] = {}
+
+    def per_min(which: int) -> list[float]:
+        if "runs" not in cache:
+            cache["runs"] = _physics_seconds()
+        return [60.0 * cores / s for s in cache["runs"][which]]
+
+    return [
+        Case(
+            "study_physics_ceiling",
+            fn=lambda: None,
+            unit="p/m",
+            measure=lambda: per_min(0),
+            peer="the whole loop, same runs (ratio = headroom)",
+            peer_measure=lambda: per_min(1),
+        )
+    ]
+
+
 def cases() -> list[Case]:
     out = [Case("study_walker_people_per_min", fn=lambda: None, unit="p/m", measure=_local)]
+    out += _ceiling_cases()
     try:
         import ray  # noqa: F401
     except ModuleNotFoundError:

@@ -61,6 +61,11 @@ def test_walker_study_one_person(tmp_path):
     assert "vac_walk" in ok  # the VAC walk needs no learned gait
     for r in rows:
         assert r["status"] == "ok" or r["error"]
+    if "learn" in ok:  # learned L, walked W, true T: |L - T| <= |L - W| + |W - T|
+        e_lt, e_lw, e_wt = (ok["learn"][k] for k in (
+            "gait_period_rel_error", "gait_period_walks_rel_error", "walked_period_rel_error"))  # fmt: skip
+        assert e_lt <= e_lw * (1.0 + e_wt) + e_wt + 1e-12
+        assert e_wt <= e_lt + e_lw * (1.0 + e_wt) + 1e-12
     if "dmp_walk" in ok:
         assert math.isfinite(ok["dmp_walk"]["force_reduction"])
         assert ok["dmp_walk"]["pull_min_N"] <= ok["dmp_walk"]["force_mean_abs_N"]

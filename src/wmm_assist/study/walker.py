@@ -13,8 +13,8 @@ Scenarios (one results row each; times in s from the run's start):
 - ``learn``: ``n_demos`` walks of ``demo_duration`` under the learning-phase admittance
   (seeds differ: stride variability, noise, walk-to-walk variation), Algorithm 1 ->
   ``gait_period_rel_error`` against the person's true mean period (``..._walks_...``: against
-  the learning walks' own, ``metrics_walker.walked_period``), ``loop_phase_margin_deg`` of the
-  linearised loop with the person's arm;
+  the learning walks' own, ``metrics_walker.walked_period``; ``walked_period_rel_error``: those
+  walks' own against the true mean, the floor of any estimator), ``loop_phase_margin_deg``;
 - ``vac_walk`` / ``dmp_walk``: ``walk_duration`` with the VAC alone / the DMP on the VAC, same
   seed; effort over ``[settle_time, walk_duration]`` (equal time) -> ``force_reduction``,
   ``power_peak_reduction``, ``work_reduction``, ``pull_work_fraction``, ``pull_min_N``,
@@ -121,10 +121,8 @@ def build(config: dict[str, Any]) -> Study:
         goals=WALKER_GOALS,
         figure=walker_figure,
         units=UNITS,
-        notes=(
-            "Walking people drawn from the population prior (docs/people.md); controllers as in "
-            "the single-user reproduction (walker-dmp defaults), not tuned on this population."
-        ),
+        notes="Walking people drawn from the population prior (docs/people.md); controllers as "
+        "in the single-user reproduction (walker-dmp defaults), not tuned on this population.",
     )
 
 
@@ -212,11 +210,13 @@ def _run_person(cfg: dict[str, Any], person, ctx: PersonContext, plan: FaultPlan
         yield {"scenario": "learn", "error": f"LearningError: {exc}"}
     if model is not None:
         loop = loop_analysis(SimpleNamespace(user=person, vac=setup.vac), model)
+        walked = mw.walked_period(demos)  # what any estimator from these walks can reach
         yield {
             "scenario": "learn",
             "gait_period_s": model.t_demo,
             "gait_period_rel_error": mw.rel_error(model.t_demo, T),
-            "gait_period_walks_rel_error": mw.rel_error(model.t_demo, mw.walked_period(demos)),
+            "gait_period_walks_rel_error": mw.rel_error(model.t_demo, walked),
+            "walked_period_rel_error": mw.rel_error(walked, T),
             "gait_speed_rel_error": mw.rel_error(model.m_dot_ave, person.mean_speed),
             "loop_phase_margin_deg": loop["loop_phase_margin_deg"],
         }
