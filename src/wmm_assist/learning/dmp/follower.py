@@ -17,14 +17,17 @@ stride, and replayed against a stiff arm it pulls (docs/equations.md, "The gait 
 In steady walking the mean push settles at ``f_ref`` whatever the user's speed, and after a
 change of intent the estimate follows with the time constant ``1 / (k_i Upsilon_a)``.
 
-Anti-windup: the walker's command is rate limited downstream (the safety layer's acceleration
-limit). While the last command sent (``sent``, m/s) fell short of the follower's last output
-(capped at ``v_max``: at the speed cap the estimate still rises to it) by more than
-``windup_tol`` the estimate is not raised, and while it exceeded it, not lowered
-(conditional integration): otherwise the push that builds up while the walker accelerates at
-its limit winds ``v_hat`` up, the walker overshoots the user and pulls, and the cycle repeats
-(a limit cycle at about 1 Hz, seen with stiff arms and heavy support loads; docs/equations.md,
-"Walker loop stability (issue 15)").
+Anti-windup: the walker's command is limited downstream (the safety layer's acceleration limit
+and forward speed limit). While the last command sent (``sent``, m/s) fell short of the
+follower's last output by more than ``windup_tol`` the estimate is not raised, and while it
+exceeded it, not lowered (conditional integration): otherwise the push that builds up while
+the walker accelerates at its limit winds ``v_hat`` up, the walker overshoots the user and
+pulls, and the cycle repeats (a limit cycle at about 1 Hz, seen with stiff arms and heavy
+support loads; docs/equations.md, "Walker loop stability (issue 15)"). The speed limit is
+treated alike (since 0.8.1; 0.7.0 compared with the output capped at ``v_max``, so the estimate
+rose to the cap): a fast walker's pushes in the quick half of each stride, which the walker at
+its limit cannot follow, no longer lift ``v_hat`` to the limit, where the walker led them in the
+slow half and pulled (docs/equations.md, "The speed limit and fast walkers").
 
 Stability: ``f -> v`` is ``Y_a(s) + k_i / s`` (a damper-mass admittance beside a pure mass
 ``1 / k_i``), positive real; with the delays, the holds and the population's arms and bodies the
@@ -152,8 +155,8 @@ class SpeedFollower:
         self.u = self._a * self.u + (1.0 - self._a) * f / p.damping
         k = p.adapt_gain * (p.yield_factor if f < 0.0 else 1.0)
         step = dt * k * (f - p.force_ref)
-        # > 0: the walker was held below the last output, short of the speed cap (NaN: unknown)
-        short = min(self.v, p.v_max) - sent
+        # > 0: the walker was held below the last output (NaN: unknown)
+        short = self.v - sent
         if (short > p.windup_tol and step > 0.0) or (short < -p.windup_tol and step < 0.0):
             step = 0.0  # conditional integration (module docstring)
         self.v_hat = min(max(self.v_hat + step, 0.0), p.v_max)
