@@ -101,15 +101,17 @@ def _ceiling_cases() -> list[Case]:
         return [60.0 * cores / s for s in cache["runs"][which]]
 
     return [
-        Case(
-            "study_physics_ceiling",
-            fn=lambda: None,
-            unit="p/m",
-            measure=lambda: per_min(0),
-            peer="the whole loop, same runs (ratio = headroom)",
-            peer_measure=lambda: per_min(1),
+        _per_min_case(
+            "study_physics_ceiling", lambda: per_min(0),
+            "the whole loop, same runs (ratio = headroom)", lambda: per_min(1),
         )
-    ]
+    ]  # fmt: skip
+
+
+def _per_min_case(name: str, measure, peer: str, peer_measure) -> Case:
+    """A people-per-minute case measured against a peer in the same run."""
+    return Case(name, fn=lambda: None, unit="p/m", measure=measure, peer=peer,
+                peer_measure=peer_measure)  # fmt: skip
 
 
 def cases() -> list[Case]:
@@ -120,13 +122,9 @@ def cases() -> list[Case]:
     except ModuleNotFoundError:
         return out
     out.append(
-        Case(
-            "study_ray_scaling",
-            fn=lambda: None,
-            unit="p/m",
-            measure=lambda: _ray_rate(2),
-            peer="ray, 1 worker (ratio = scaling)",
-            peer_measure=lambda: _ray_rate(1),
+        _per_min_case(
+            "study_ray_scaling", lambda: _ray_rate(2),
+            "ray, 1 worker (ratio = scaling)", lambda: _ray_rate(1),
         )
-    )
+    )  # fmt: skip
     return out

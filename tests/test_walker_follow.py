@@ -181,3 +181,27 @@ def test_the_estimate_does_not_wind_up_while_the_walker_is_held_back():
     assert off.v_hat == pytest.approx(50 * one)
     with pytest.raises(ParameterError, match="windup_tol"):
         FollowerParams(windup_tol=0.0)
+
+
+@pytest.mark.parametrize("v_max", [0.3, 0.45, 0.6])
+def test_the_speed_limit_holds_the_estimate_like_the_acceleration_limit(v_max):
+    """At the forward speed limit the walker sends ``v_max``: while the output is more than
+    ``windup_tol`` above it a push does not raise ``v_hat`` (0.7.0 let it rise to the limit,
+    where a fast walker's slow half-stride met a walker at full speed); within the tolerance
+    the estimate rises as before, and never above ``v_max``."""
+    p = FollowerParams(v_max=v_max)
+    dt, tol = 0.01, p.windup_tol
+    for f in (10.0, 30.0, 60.0):  # the admittance's share f / Upsilon_a, m/s
+        fol = SpeedFollower(p)
+        fol.v_hat, fol.u = v_max - 0.2, f / p.damping  # the admittance settled on the push
+        fol.v = fol.v_hat + fol.u
+        sent = min(fol.v, v_max)
+        for _ in range(3000):
+            fol.step(dt, f, sent=sent)
+            sent = min(fol.v, v_max)  # the safety layer's speed limit (no acceleration limit)
+        u = fol.u
+        if u > 0.2 + tol:  # above the limit by more than tol from the start: never raised
+            assert fol.v_hat == pytest.approx(v_max - 0.2, abs=1e-12)
+        else:  # raised until the output reached the limit plus the tolerance, or the cap
+            assert fol.v_hat <= v_max + 1e-12
+            assert fol.v_hat == pytest.approx(min(v_max, v_max + tol - u), abs=2e-3)

@@ -12,4 +12,4 @@ Sub-packages: ``robot`` (model, kinematics, force capability), ``control`` (admi
 and simulated people), ``experiments`` (Section 7), ``report``, ``io`` (recordings, bags, configs).
 """
 
-__version__ = "0.8.0"
+__version__ = "0.8.1"
