@@ -4,8 +4,11 @@
   backend with every core, end to end (worker start-up and the lab's build included) over
   ``WMM_BENCH_STUDY_PEOPLE`` people (default 8). Goal: >= 100 (1000 people in 10 minutes).
 - ``study_ray_scaling`` (unit "p/m"): people per minute on a local Ray cluster of 2 CPUs; the
-  peer is the same on 1 CPU, so ``ratio`` is the scaling 2 workers vs 1 (goal >= 1.8). Each
-  cluster is started, warmed up (two people per worker) and only then timed.
+  peer is the same on 1 CPU, so ``ratio`` is the scaling 2 workers vs 1 (goal >= 1.8), the
+  ratio of the medians of ``WMM_BENCH_RAY_ROUNDS`` (default 3) alternating rounds (2 CPUs, then
+  1, repeated: this VM's speed drifts by 10-20 % over minutes, and one sample of each measured
+  that drift as much as the scaling). Each cluster is started, warmed up (two people per
+  worker) and only then timed.
 - ``study_physics_ceiling`` (unit "p/m"): the people per minute this machine's cores could reach
   if the people, the controllers, the recording and the metrics cost nothing: every core stepping
   only MuJoCo, for as long as ``mj_step`` takes in a real person's run (every scenario, timed
@@ -28,6 +31,7 @@ from wmm_assist.study import run_study
 
 SEED = 3000
 PEOPLE = int(os.environ.get("WMM_BENCH_STUDY_PEOPLE", "8"))
+RAY_ROUNDS = int(os.environ.get("WMM_BENCH_RAY_ROUNDS", "3"))
 
 
 def _rate(backend: str, n: int, workers: int | None) -> float:
@@ -121,10 +125,19 @@ def cases() -> list[Case]:
         import ray  # noqa: F401
     except ModuleNotFoundError:
         return out
+    rounds: dict[int, list[float]] = {}
+
+    def ray_rates(cpus: int) -> list[float]:
+        if not rounds:  # 2 CPUs, 1 CPU, 2, 1, ...: this VM's speed drifts over minutes
+            for _ in range(RAY_ROUNDS):
+                for c in (2, 1):
+                    rounds.setdefault(c, []).extend(_ray_rate(c))
+        return rounds[cpus]
+
     out.append(
         _per_min_case(
-            "study_ray_scaling", lambda: _ray_rate(2),
-            "ray, 1 worker (ratio = scaling)", lambda: _ray_rate(1),
+            "study_ray_scaling", lambda: ray_rates(2),
+            "ray, 1 worker (ratio = scaling)", lambda: ray_rates(1),
         )
     )  # fmt: skip
     return out
