@@ -93,51 +93,48 @@ def _physics_seconds() -> tuple[list[float], list[float]]:
     return physics, whole
 
 
-def _ceiling_cases() -> list[Case]:
+def _ceiling_rates() -> tuple[list[float], list[float]]:
+    """People per minute on every core: physics alone, and the whole loop (same runs)."""
     from wmm_assist.study.backends import default_workers
 
     cores = default_workers()
-    cache: dict[str, tuple[list[float], list[float]]] = {}
-
-    def per_min(which: int) -> list[float]:
-        if "runs" not in cache:
-            cache["runs"] = _physics_seconds()
-        return [60.0 * cores / s for s in cache["runs"][which]]
-
-    return [
-        _per_min_case(
-            "study_physics_ceiling", lambda: per_min(0),
-            "the whole loop, same runs (ratio = headroom)", lambda: per_min(1),
-        )
-    ]  # fmt: skip
+    return tuple([60.0 * cores / s for s in runs] for runs in _physics_seconds())
 
 
-def _per_min_case(name: str, measure, peer: str, peer_measure) -> Case:
-    """A people-per-minute case measured against a peer in the same run."""
-    return Case(name, fn=lambda: None, unit="p/m", measure=measure, peer=peer,
-                peer_measure=peer_measure)  # fmt: skip
+def _ray_rounds() -> tuple[list[float], list[float]]:
+    """People per minute with 2 CPUs and with 1, alternating: this VM's speed drifts over
+    minutes, so each configuration is sampled between samples of the other."""
+    two, one = [], []
+    for _ in range(RAY_ROUNDS):
+        two += _ray_rate(2)
+        one += _ray_rate(1)
+    return two, one
+
+
+def _paired_case(name: str, peer: str, measure_both) -> Case:
+    """A people-per-minute case whose value and peer come from one call of ``measure_both``
+    (``-> (ours, peer)``), made once, when the harness first asks."""
+    done: list[tuple[list[float], list[float]]] = []
+
+    def side(i: int) -> list[float]:
+        if not done:
+            done.append(measure_both())
+        return done[0][i]
+
+    return Case(name, fn=lambda: None, unit="p/m", measure=lambda: side(0), peer=peer,
+                peer_measure=lambda: side(1))  # fmt: skip
 
 
 def cases() -> list[Case]:
     out = [Case("study_walker_people_per_min", fn=lambda: None, unit="p/m", measure=_local)]
-    out += _ceiling_cases()
+    out.append(
+        _paired_case(
+            "study_physics_ceiling", "the whole loop, same runs (ratio = headroom)", _ceiling_rates
+        )
+    )
     try:
         import ray  # noqa: F401
     except ModuleNotFoundError:
         return out
-    rounds: dict[int, list[float]] = {}
-
-    def ray_rates(cpus: int) -> list[float]:
-        if not rounds:  # 2 CPUs, 1 CPU, 2, 1, ...: this VM's speed drifts over minutes
-            for _ in range(RAY_ROUNDS):
-                for c in (2, 1):
-                    rounds.setdefault(c, []).extend(_ray_rate(c))
-        return rounds[cpus]
-
-    out.append(
-        _per_min_case(
-            "study_ray_scaling", lambda: ray_rates(2),
-            "ray, 1 worker (ratio = scaling)", lambda: ray_rates(1),
-        )
-    )  # fmt: skip
+    out.append(_paired_case("study_ray_scaling", "ray, 1 worker (ratio = scaling)", _ray_rounds))
     return out
